@@ -112,6 +112,9 @@ def _rover(table: Mapping[str, Any]) -> RoverBody:
         for key in sorted(allowed):
             if key not in spec:
                 raise ParameterError(f"{where}{key}: missing key")
+        for key in ("segment", "side"):
+            if not isinstance(spec[key], str):
+                raise ParameterError(f"{where}{key}: must be str, got {spec[key]!r}")
         position = spec["position_m"]
         if not isinstance(position, list) or not all(
             isinstance(v, int | float) and not isinstance(v, bool) for v in position
@@ -145,12 +148,11 @@ def _rover(table: Mapping[str, Any]) -> RoverBody:
         mass = w["rover_mass_kg"]
         if isinstance(mass, bool) or not isinstance(mass, int | float):
             raise ParameterError(f"rover.weighing.rover_mass_kg: must be a number, got {mass!r}")
+        measured = _float_map(w["measured_load_kg"], "rover.weighing.measured_load_kg")
         try:
             weighing = Weighing(
                 rover_mass_kg=float(mass),
-                measured_load_kg=_float_map(
-                    w["measured_load_kg"], "rover.weighing.measured_load_kg"
-                ),
+                measured_load_kg=measured,
                 mirror={str(k): v for k, v in mirror.items()},
             )
         except ParameterError as exc:
