@@ -1,0 +1,113 @@
+"""``rimless detect``: foot contacts of a recording, written in the canonical layout."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from rimless.errors import RimlessError
+
+__all__ = ["HELP", "NAME", "add_arguments", "run"]
+
+NAME = "detect"
+HELP = "detect foot contacts in a recording (default method: ours)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``rimless detect``."""
+    parser.add_argument("recording", metavar="REC", help="recording (.h5, .csv, .mcap, rosbag2)")
+    parser.add_argument(
+        "--method",
+        choices=("ours", "static", "calculated"),
+        default="ours",
+        help="detector (default: ours)",
+    )
+    parser.add_argument(
+        "--online",
+        action="store_true",
+        help="what the onboard node would publish, delay included",
+    )
+    parser.add_argument(
+        "--calibration", metavar="FILE", help="calibration TOML (rimless calibrate)"
+    )
+    parser.add_argument("--params", metavar="FILE", help="rover parameter TOML (default: SCOUT)")
+    parser.add_argument(
+        "--variant",
+        choices=("physical", "thesis"),
+        default="physical",
+        help="model variant for the thesis detectors",
+    )
+    parser.add_argument("-o", "--output", required=True, metavar="OUT", help=".h5, .csv or .mcap")
+    parser.add_argument("--force", action="store_true", help="overwrite OUT")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Detect, write, print a per-wheel summary."""
+    from rimless.detect import detect, load_calibration
+    from rimless.evaluate import evaluate
+    from rimless.params import load_params
+
+    try:
+        from rimless.io import read_recording, write_contacts
+    except ImportError as exc:  # pragma: no cover - io is part of the package
+        raise RimlessError(f"rimless.io is not available: {exc}") from None
+    out = Path(args.output)
+    if out.exists() and not args.force:
+        raise RimlessError(f"{out}: exists; pass --force to overwrite it")
+    params = load_params(args.params)
+    calibration = load_calibration(args.calibration) if args.calibration else None
+    recording = read_recording(args.recording)
+    result = detect(
+        recording,
+        method=args.method,
+        online=args.online,
+        params=params,
+        calibration=calibration,
+        variant=args.variant,
+    )
+    write_contacts(
+        out,
+        time_s=result.time_s,
+        contact=dict(result.contact),
+        probability=dict(result.probability),
+        attrs={
+            "method": result.method,
+            "online": result.online,
+            "delay_samples": result.delay_samples,
+            "source": recording.source,
+        },
+        force=args.force,
+    )
+    truth = recording.ground_truth_contact
+    ev = None
+    if truth:
+        ev = evaluate(
+            {k: v for k, v in truth.items() if k in result.contact},
+            result.contact,
+            sample_rate_hz=recording.sample_rate_hz,
+            observable={k: recording.observable(k) for k in recording.motor_ids},
+        )
+    mode = "online" if args.online else "offline"
+    print(
+        f"{recording.source}: method {result.method} ({mode}, delay {result.delay_samples} samples)"
+    )
+    header = f"{'wheel':>5} {'contact':>8}"
+    if ev is not None:
+        header += f" {'acc':>6} {'F1':>6} {'td_rec':>6} {'td_false':>8} {'lat_ms':>6}"
+    print(header)
+    for mid in sorted(result.contact):
+        line = f"{mid:>5} {float(result.contact[mid].mean()):8.3f}"
+        if ev is not None and mid in ev.per_wheel:
+            m = ev.per_wheel[mid]
+            line += (
+                f" {m.accuracy:6.3f} {m.f1:6.3f} {m.touchdown_recall:6.2f} "
+                f"{m.touchdowns_false:8d} {m.latency_ms_median:6.0f}"
+            )
+        print(line)
+    if ev is not None:
+        p = ev.pooled
+        print(
+            f"{'all':>5} {'':8} {p.accuracy:6.3f} {p.f1:6.3f} {p.touchdown_recall:6.2f} "
+            f"{p.touchdowns_false:8d} {p.latency_ms_median:6.0f}"
+        )
+    return 0

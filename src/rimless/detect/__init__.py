@@ -1,0 +1,60 @@
+"""Foot-contact detection from motor currents: the thesis's detectors and ours.
+
+See ``docs/detection.md``. Every detector is a streaming core with explicit state
+(:mod:`rimless.detect.stream`); :func:`detect` runs it offline or as the onboard node would.
+"""
+
+from rimless.detect.api import METHODS, ONLINE_CALIBRATION_S, detect, recording_head, stream_input
+from rimless.detect.calibration import (
+    Calibration,
+    CalibrationResult,
+    WheelCalibration,
+    calibrate,
+    calibrated_currents,
+    load_calibration,
+    save_calibration,
+)
+from rimless.detect.modelterms import gravity_shape, spoke_deviation_rad
+from rimless.detect.ours import WARMUP_SAMPLES, OursCore
+from rimless.detect.result import DetectionResult, DetectionTraces
+from rimless.detect.shortcontact import ShortContactFilter, short_contact_filter
+from rimless.detect.stream import DelayLine, StreamingDetector, StreamInput, StreamOutput
+from rimless.detect.thesis import (
+    CalculatedCore,
+    StaticCore,
+    ThesisBackEnd,
+    ThesisFrontEnd,
+    ThesisSettings,
+)
+
+__all__ = [
+    "METHODS",
+    "ONLINE_CALIBRATION_S",
+    "WARMUP_SAMPLES",
+    "CalculatedCore",
+    "Calibration",
+    "CalibrationResult",
+    "DelayLine",
+    "DetectionResult",
+    "DetectionTraces",
+    "OursCore",
+    "ShortContactFilter",
+    "StaticCore",
+    "StreamInput",
+    "StreamOutput",
+    "StreamingDetector",
+    "ThesisBackEnd",
+    "ThesisFrontEnd",
+    "ThesisSettings",
+    "WheelCalibration",
+    "calibrate",
+    "calibrated_currents",
+    "detect",
+    "gravity_shape",
+    "load_calibration",
+    "recording_head",
+    "save_calibration",
+    "short_contact_filter",
+    "spoke_deviation_rad",
+    "stream_input",
+]

@@ -1,0 +1,428 @@
+"""Self-calibration: current scale and offset, friction and the wheels' angle references.
+
+On a real rover none of them is known (ERRATA, scale check: the thesis measured about a tenth
+of the physical current; an incremental encoder counts from power-up). :func:`calibrate` fits,
+per wheel, the linear model of :mod:`rimless.detect.modelterms` to unlabelled recordings
+(free-spin runs, driving runs, or both):
+
+1. per recording, the angle reference ``delta`` (mod 2 pi / n) by a grid search: the ``delta``
+   whose gravity term, with ``phi = position + delta``, explains most variance (R^2);
+2. the contact state ``z`` by alternation (three rounds): samples where the fitted contact
+   current, averaged over +-10 samples, is closer than the fitted free current (the
+   Calculated-Detection rule, eq. 3.32-3.33, on the calibrating fit) count as contact;
+3. one least-squares fit per wheel over all recordings for offset, scale (from the gravity
+   term's coefficient, or the inertia term's if the wheel never touched the ground), Coulomb
+   and viscous friction.
+
+The fit quality is the R^2 and the residual RMS per wheel.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+import tomli_w
+
+from rimless._typing import BoolArray, FloatArray
+from rimless.detect.modelterms import friction_terms, model_terms
+from rimless.errors import OutputExistsError, ParameterError, RimlessError
+from rimless.params import Params
+from rimless.recording import Recording
+from rimless.signal import savgol_acceleration
+
+__all__ = [
+    "ANGLE_GRID_POINTS",
+    "Calibration",
+    "CalibrationResult",
+    "WheelCalibration",
+    "calibrate",
+    "calibrated_currents",
+    "load_calibration",
+    "save_calibration",
+]
+
+ANGLE_GRID_POINTS = 60
+"""Grid of the angle-reference search over one spoke period (2 deg steps for n = 3)."""
+
+_MOVING_RAD_S = 0.05  # samples slower than this carry no friction sign / angle information
+_EM_ROUNDS = 3
+_EM_HALF_WINDOW = 10
+
+
+@dataclass(frozen=True, slots=True)
+class WheelCalibration:
+    """One wheel's calibration (in the recording's own current units).
+
+    Attributes:
+        gain: current scale g (recorded current per model ampere).
+        offset_a: current offset o, A (recording units).
+        coulomb_friction_nm: motor-side Coulomb friction, N m.
+        viscous_friction_nm_s_per_rad: motor-side viscous friction per motor rad/s.
+        angle_reference_rad: phi = position + this, mod 2 pi / n (of the last recording fitted).
+        r_squared: fit quality, R^2 (NaN if unknown).
+        residual_rms_a: residual RMS of the fit, A (recording units).
+        contact_fraction: fraction of fitted samples classified as contact.
+        n_samples: samples used.
+    """
+
+    gain: float = 1.0
+    offset_a: float = 0.0
+    coulomb_friction_nm: float = 0.0
+    viscous_friction_nm_s_per_rad: float = 0.0
+    angle_reference_rad: float = 0.0
+    r_squared: float = math.nan
+    residual_rms_a: float = math.nan
+    contact_fraction: float = math.nan
+    n_samples: int = 0
+
+
+@dataclass(frozen=True, slots=True)
+class Calibration:
+    """Calibration of every wheel, and the angle references found per recording.
+
+    Attributes:
+        wheels: motor id -> its calibration.
+        variant: the model variant the fit used.
+        spoke_count: n of the parameter set used.
+        angle_references: recording source -> motor id -> angle reference, rad.
+    """
+
+    wheels: Mapping[str, WheelCalibration]
+    variant: str = "physical"
+    spoke_count: int = 3
+    angle_references: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+
+    def angle_reference(self, motor_id: str, source: str | None = None) -> float | None:
+        """The angle reference of a wheel for this recording, if the calibration knows it."""
+        if source is not None and source in self.angle_references:
+            refs = self.angle_references[source]
+            if motor_id in refs:
+                return float(refs[motor_id])
+        return None
+
+
+@dataclass(frozen=True, slots=True)
+class CalibrationResult:
+    """What :func:`calibrate` returns: the calibration and a printable summary."""
+
+    calibration: Calibration
+    sources: tuple[str, ...]
+
+    def summary_lines(self) -> list[str]:
+        """One line per wheel: gain, offset, friction, R^2, residual RMS."""
+        lines = [
+            f"{'wheel':>5} {'gain':>8} {'offset_A':>9} {'coulomb_Nm':>10} {'visc':>9} "
+            f"{'ref_deg':>7} {'R2':>6} {'rms_A':>8} {'contact':>7}"
+        ]
+        for mid, w in sorted(self.calibration.wheels.items()):
+            lines.append(
+                f"{mid:>5} {w.gain:8.4f} {w.offset_a:9.4f} {w.coulomb_friction_nm:10.4g} "
+                f"{w.viscous_friction_nm_s_per_rad:9.2g} "
+                f"{math.degrees(w.angle_reference_rad):7.1f} {w.r_squared:6.3f} "
+                f"{w.residual_rms_a:8.4f} {w.contact_fraction:7.2f}"
+            )
+        return lines
+
+
+def calibrated_currents(
+    params: Params,
+    motor_id: str,
+    wheel: WheelCalibration,
+    *,
+    angle_rad: FloatArray,
+    velocity_rad_s: FloatArray,
+    acceleration_rad_s2: FloatArray,
+    variant: str = "physical",
+) -> tuple[FloatArray, FloatArray]:
+    """``(I_f, I_c)`` in the recording's current units, the calibration applied."""
+    inertia, gravity = model_terms(
+        params,
+        motor_id,
+        angle_rad=angle_rad,
+        velocity_rad_s=velocity_rad_s,
+        acceleration_rad_s2=acceleration_rad_s2,
+        variant=variant,
+    )
+    sgn, w = friction_terms(velocity_rad_s)
+    k_t = params.drive.torque_constant_nm_per_a
+    iota = params.drive.gear_ratio
+    k_c = wheel.gain * wheel.coulomb_friction_nm / k_t
+    k_v = wheel.gain * wheel.viscous_friction_nm_s_per_rad * iota / k_t
+    free = wheel.offset_a + wheel.gain * inertia + k_c * sgn + k_v * w
+    return free, free + wheel.gain * gravity
+
+
+@dataclass(slots=True)
+class _Segment:
+    current: FloatArray
+    position: FloatArray
+    velocity: FloatArray
+    acceleration: FloatArray
+    source: str
+
+
+def _r2(y: FloatArray, resid: FloatArray) -> float:
+    ss = float(np.sum((y - y.mean()) ** 2))
+    return 1.0 - float(np.sum(resid**2)) / ss if ss > 0 else math.nan
+
+
+def _design(
+    params: Params, motor_id: str, seg: _Segment, delta: float, variant: str
+) -> tuple[FloatArray, FloatArray]:
+    inertia, gravity = model_terms(
+        params,
+        motor_id,
+        angle_rad=seg.position + delta,
+        velocity_rad_s=seg.velocity,
+        acceleration_rad_s2=seg.acceleration,
+        variant=variant,
+    )
+    sgn, w = friction_terms(seg.velocity)
+    free = np.column_stack([np.ones_like(w), sgn, w, inertia])
+    return free, gravity
+
+
+def _fit(y: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray]:
+    # columns scaled to unit RMS so that lstsq's rank cut treats them alike
+    scale = np.sqrt(np.mean(X**2, axis=0))
+    scale[scale == 0] = 1.0
+    beta, *_ = np.linalg.lstsq(X / scale, y, rcond=1e-8)
+    beta = beta / scale
+    return beta, y - X @ beta
+
+
+def _moving_mean(x: FloatArray, half: int) -> FloatArray:
+    c = np.concatenate([[0.0], np.cumsum(x)])
+    n = x.size
+    i = np.arange(n)
+    lo = np.maximum(i - half, 0)
+    hi = np.minimum(i + half + 1, n)
+    return np.asarray((c[hi] - c[lo]) / (hi - lo), dtype=np.float64)
+
+
+def _contact_state(
+    y: FloatArray, free: FloatArray, gravity: FloatArray, beta: FloatArray
+) -> BoolArray:
+    f = free @ beta[:4]
+    c = f + beta[4] * gravity
+    score = _moving_mean(np.abs(y - f) - np.abs(y - c), _EM_HALF_WINDOW)
+    return np.asarray(score > 0, dtype=bool)
+
+
+def _fit_segment(
+    params: Params, motor_id: str, seg: _Segment, variant: str, n: int
+) -> tuple[float, BoolArray]:
+    """Angle reference and contact state of one wheel in one recording."""
+    y = seg.current
+    best = (-math.inf, 0.0)
+    grid = np.arange(ANGLE_GRID_POINTS) * (2.0 * math.pi / n / ANGLE_GRID_POINTS)
+    for delta in grid:
+        free, gravity = _design(params, motor_id, seg, float(delta), variant)
+        beta, resid = _fit(y, np.column_stack([free, gravity]))
+        if beta[4] <= 0:
+            continue
+        r2 = _r2(y, resid)
+        if r2 > best[0]:
+            best = (r2, float(delta))
+    delta = best[1]
+    free, gravity = _design(params, motor_id, seg, delta, variant)
+    z = np.ones(y.shape, dtype=bool)
+    if best[0] == -math.inf:
+        return delta, np.zeros(y.shape, dtype=bool)
+    for _ in range(_EM_ROUNDS):
+        beta, _ = _fit(y, np.column_stack([free, gravity * z]))
+        if beta[4] <= 0:
+            return delta, np.zeros(y.shape, dtype=bool)
+        z = _contact_state(y, free, gravity, beta)
+    return delta, z
+
+
+def _segments(recording: Recording, motor_id: str) -> _Segment | None:
+    trace = recording.motors[motor_id]
+    dt = 1.0 / recording.sample_rate_hz
+    acc = savgol_acceleration(trace.velocity_rad_s, delta_s=dt)
+    mask = recording.observable(motor_id) & (np.abs(trace.velocity_rad_s) > _MOVING_RAD_S)
+    if recording.valid is not None:
+        mask &= recording.valid
+    if np.count_nonzero(mask) < 20:
+        return None
+    return _Segment(
+        current=trace.current_a[mask],
+        position=trace.position_rad[mask],
+        velocity=trace.velocity_rad_s[mask],
+        acceleration=acc[mask],
+        source=recording.source,
+    )
+
+
+def calibrate(
+    recordings: Sequence[Recording], *, params: Params, variant: str = "physical"
+) -> CalibrationResult:
+    """Fit gain, offset, friction and angle references of every wheel (module docstring)."""
+    if not recordings:
+        raise RimlessError("calibrate: no recordings")
+    n = params.geometry.spoke_count
+    k_t = params.drive.torque_constant_nm_per_a
+    iota = params.drive.gear_ratio
+    ids = sorted({mid for rec in recordings for mid in rec.motor_ids})
+    wheels: dict[str, WheelCalibration] = {}
+    refs: dict[str, dict[str, float]] = {}
+    for mid in ids:
+        ys: list[FloatArray] = []
+        Xs: list[FloatArray] = []
+        last_ref = 0.0
+        for rec in recordings:
+            if mid not in rec.motors:
+                continue
+            seg = _segments(rec, mid)
+            if seg is None:
+                continue
+            delta, z = _fit_segment(params, mid, seg, variant, n)
+            refs.setdefault(rec.source, {})[mid] = delta
+            last_ref = delta
+            free, gravity = _design(params, mid, seg, delta, variant)
+            ys.append(seg.current)
+            Xs.append(np.column_stack([free, gravity * z]))
+        if not ys:
+            wheels[mid] = WheelCalibration()
+            continue
+        y = np.concatenate(ys)
+        X = np.concatenate(Xs)
+        beta, resid = _fit(y, X)
+        contact_fraction = float(np.mean(X[:, 4] != 0))
+        if beta[4] > 0 and contact_fraction > 0.05:
+            gain = float(beta[4])
+        elif beta[3] > 0 and np.std(X[:, 3]) > 0:
+            gain = float(beta[3])
+        else:
+            gain = 1.0
+        wheels[mid] = WheelCalibration(
+            gain=gain,
+            offset_a=float(beta[0]),
+            coulomb_friction_nm=float(beta[1]) * k_t / gain,
+            viscous_friction_nm_s_per_rad=float(beta[2]) * k_t / (gain * iota),
+            angle_reference_rad=last_ref,
+            r_squared=_r2(y, resid),
+            residual_rms_a=float(np.sqrt(np.mean(resid**2))),
+            contact_fraction=contact_fraction,
+            n_samples=int(y.size),
+        )
+    calibration = Calibration(
+        wheels=MappingProxyType(wheels),
+        variant=variant,
+        spoke_count=n,
+        angle_references=MappingProxyType({k: MappingProxyType(v) for k, v in refs.items()}),
+    )
+    return CalibrationResult(
+        calibration=calibration, sources=tuple(rec.source for rec in recordings)
+    )
+
+
+_WHEEL_KEYS = set(WheelCalibration.__dataclass_fields__)
+
+
+def calibration_to_mapping(calibration: Calibration) -> dict[str, Any]:
+    """Plain data for TOML (NaN written as the string "nan")."""
+
+    def clean(v: object) -> object:
+        return "nan" if isinstance(v, float) and math.isnan(v) else v
+
+    return {
+        "variant": calibration.variant,
+        "spoke_count": calibration.spoke_count,
+        "wheels": {
+            mid: {k: clean(getattr(w, k)) for k in sorted(_WHEEL_KEYS)}
+            for mid, w in sorted(calibration.wheels.items())
+        },
+        "angle_references": {
+            src: dict(sorted(v.items())) for src, v in sorted(calibration.angle_references.items())
+        },
+    }
+
+
+def save_calibration(
+    path: str | os.PathLike[str], calibration: Calibration, *, force: bool
+) -> None:
+    """Write a calibration as TOML, atomically; an existing file only with ``force``."""
+    target = Path(path)
+    if target.exists() and not force:
+        raise OutputExistsError(f"{target}: exists; pass --force to overwrite it")
+    if not target.parent.is_dir():
+        raise RimlessError(f"{target}: the directory {target.parent} does not exist")
+    text = tomli_w.dumps(calibration_to_mapping(calibration))
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load_calibration(path: str | os.PathLike[str]) -> Calibration:
+    """Read a calibration TOML written by :func:`save_calibration`."""
+    source = str(path)
+    try:
+        data = tomllib.loads(Path(path).read_text("utf-8"))
+    except OSError as exc:
+        raise ParameterError(f"{source}: cannot read: {exc.strerror or exc}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{source}: not valid TOML: {exc}") from None
+    wheels_raw = data.get("wheels")
+    if not isinstance(wheels_raw, Mapping) or not wheels_raw:
+        raise ParameterError(f"{source}: wheels: missing table")
+    wheels: dict[str, WheelCalibration] = {}
+    for mid, table in wheels_raw.items():
+        if not isinstance(table, Mapping):
+            raise ParameterError(f"{source}: wheels.{mid}: must be a table")
+        bad = sorted(set(table) - _WHEEL_KEYS)
+        if bad:
+            raise ParameterError(f"{source}: wheels.{mid}.{bad[0]}: unknown key")
+        kwargs: dict[str, Any] = {}
+        for key, value in table.items():
+            if key == "n_samples":
+                if not isinstance(value, int) or isinstance(value, bool):
+                    raise ParameterError(f"{source}: wheels.{mid}.{key}: must be an integer")
+                kwargs[key] = value
+                continue
+            if value == "nan":
+                kwargs[key] = math.nan
+            elif isinstance(value, int | float) and not isinstance(value, bool):
+                kwargs[key] = float(value)
+            else:
+                raise ParameterError(f"{source}: wheels.{mid}.{key}: must be a number")
+        if "gain" in kwargs and not kwargs["gain"] > 0:
+            raise ParameterError(f"{source}: wheels.{mid}.gain: must be > 0")
+        wheels[str(mid)] = WheelCalibration(**kwargs)
+    refs_raw = data.get("angle_references", {})
+    if not isinstance(refs_raw, Mapping):
+        raise ParameterError(f"{source}: angle_references: must be a table")
+    refs: dict[str, Mapping[str, float]] = {}
+    for src, table in refs_raw.items():
+        if not isinstance(table, Mapping) or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in table.values()
+        ):
+            raise ParameterError(f"{source}: angle_references.{src}: must be a table of numbers")
+        refs[str(src)] = MappingProxyType({str(k): float(v) for k, v in table.items()})
+    variant = data.get("variant", "physical")
+    spoke_count = data.get("spoke_count", 3)
+    if variant not in ("physical", "thesis"):
+        raise ParameterError(f"{source}: variant: must be 'physical' or 'thesis'")
+    if not isinstance(spoke_count, int) or isinstance(spoke_count, bool) or spoke_count < 2:
+        raise ParameterError(f"{source}: spoke_count: must be an integer >= 2")
+    return Calibration(
+        wheels=MappingProxyType(wheels),
+        variant=variant,
+        spoke_count=spoke_count,
+        angle_references=MappingProxyType(refs),
+    )

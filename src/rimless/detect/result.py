@@ -1,0 +1,52 @@
+"""Result objects of :func:`rimless.detect.detect`."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from rimless._typing import FloatArray, UInt8Array
+
+__all__ = ["DetectionResult", "DetectionTraces"]
+
+
+@dataclass(frozen=True, slots=True)
+class DetectionTraces:
+    """Signals behind a detection, for plots, in the recording's current scale.
+
+    Attributes:
+        filtered_current_a: the current the detector compared (SG-filtered for the thesis
+            detectors; the momentum-observer residual plus baseline for "ours"), A.
+        free_current_a: expected free-wheel current I_f (calibrated), A.
+        contact_current_a: expected contact current I_c (calibrated), A.
+    """
+
+    filtered_current_a: FloatArray
+    free_current_a: FloatArray
+    contact_current_a: FloatArray
+
+
+@dataclass(frozen=True, slots=True)
+class DetectionResult:
+    """Contact decisions of one detector on one recording.
+
+    Attributes:
+        method: "ours", "static" or "calculated".
+        online: True: ``contact[k]`` is what the streaming detector had published when
+            sample ``k`` arrived (its delay shows as latency); False: the decision about
+            sample ``k`` (offline, may look ahead).
+        delay_samples: the streaming form's fixed delay, samples.
+        time_s: sample times, s.
+        contact: motor id -> 0/1 per sample.
+        probability: motor id -> contact probability per sample.
+        traces: motor id -> signals for plots (aligned with ``contact`` in offline form; in
+            online form, as published).
+    """
+
+    method: str
+    online: bool
+    delay_samples: int
+    time_s: FloatArray
+    contact: Mapping[str, UInt8Array]
+    probability: Mapping[str, FloatArray]
+    traces: Mapping[str, DetectionTraces]

@@ -1,0 +1,261 @@
+"""Contact-detection metrics: per-sample scores, touchdown events and an error timeline.
+
+Everything is counted only where contact is observable (the drive is enabled, thesis sect. 5.1,
+case 4.1: an unpowered wheel's contact cannot show in its current).
+
+Per-sample scores (contact = the positive class): accuracy, precision, recall, F1, balanced
+accuracy (mean of recall and specificity), intersection over union (TP / (TP + FP + FN)).
+
+Touchdowns are 0 -> 1 onsets (sample ``k`` with ``x[k - 1] == 0`` and ``x[k] == 1``, both
+observable). Each true onset is matched, in time order, to the earliest unmatched detected
+onset within ``match_window_s`` of it (before or after); the latency of a match is detected
+minus true onset time (positive: late). Unmatched true onsets are missed touchdowns, unmatched
+detected onsets false touchdowns. Undefined ratios (no positives, no touchdowns) are NaN.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from rimless._typing import ArrayLike, BoolArray, FloatArray, IntArray
+from rimless.errors import RimlessError
+
+__all__ = [
+    "DEFAULT_MATCH_WINDOW_S",
+    "ContactMetrics",
+    "Evaluation",
+    "evaluate",
+    "match_touchdowns",
+    "touchdown_onsets",
+]
+
+DEFAULT_MATCH_WINDOW_S = 0.25
+"""A detected touchdown counts if within 250 ms of the true one: a quarter of a spoke period
+at the fastest drive speed of interest (5 rad/s, n = 3: 0.42 s per spoke) would be tighter, a
+full SG delay (250 ms, ERRATA 9) still counts as found, but late."""
+
+
+def _ratio(num: float, den: float) -> float:
+    return float(num) / float(den) if den > 0 else math.nan
+
+
+@dataclass(frozen=True, slots=True)
+class ContactMetrics:
+    """Scores of one wheel, or pooled over wheels (counts summed, latencies pooled)."""
+
+    accuracy: float
+    precision: float
+    recall: float
+    f1: float
+    balanced_accuracy: float
+    iou: float
+    n_samples: int
+    true_positive: int
+    false_positive: int
+    true_negative: int
+    false_negative: int
+    touchdowns_true: int
+    touchdowns_matched: int
+    touchdowns_missed: int
+    touchdowns_false: int
+    touchdown_recall: float
+    false_touchdown_rate: float
+    latency_ms_median: float
+    latency_ms_p95: float
+
+    def to_dict(self) -> dict[str, float | int | None]:
+        """Plain data (JSON-ready; NaN becomes None)."""
+        out: dict[str, float | int | None] = {}
+        for key, value in asdict(self).items():
+            out[key] = None if isinstance(value, float) and math.isnan(value) else value
+        return out
+
+
+@dataclass(frozen=True, slots=True)
+class Evaluation:
+    """The metrics of one detection against the truth.
+
+    Attributes:
+        per_wheel: motor id -> its metrics.
+        pooled: all wheels together.
+        error_timeline: motor id -> int8 per sample: +1 false contact, -1 missed contact,
+            0 right or not observable (see ``observable``), like thesis fig. 5.8, 5.10, 5.11.
+        observable: motor id -> the samples that were scored.
+        latencies_ms: motor id -> latencies of the matched touchdowns, ms.
+    """
+
+    per_wheel: Mapping[str, ContactMetrics]
+    pooled: ContactMetrics
+    error_timeline: Mapping[str, np.ndarray]
+    observable: Mapping[str, BoolArray]
+    latencies_ms: Mapping[str, FloatArray]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data: ``{"pooled": {...}, "per_wheel": {id: {...}}}``."""
+        return {
+            "pooled": self.pooled.to_dict(),
+            "per_wheel": {k: v.to_dict() for k, v in sorted(self.per_wheel.items())},
+        }
+
+
+def touchdown_onsets(contact: ArrayLike, observable: ArrayLike | None = None) -> IntArray:
+    """Sample indices ``k`` of 0 -> 1 onsets with samples ``k - 1`` and ``k`` observable."""
+    x = np.asarray(contact) != 0
+    on = np.zeros(x.shape, dtype=bool)
+    on[1:] = x[1:] & ~x[:-1]
+    if observable is not None:
+        obs = np.asarray(observable, dtype=bool)
+        on[1:] &= obs[1:] & obs[:-1]
+        on[0] = False
+    return np.flatnonzero(on).astype(np.int64)
+
+
+def match_touchdowns(
+    true_onsets: ArrayLike, detected_onsets: ArrayLike, *, window_samples: float
+) -> tuple[IntArray, IntArray]:
+    """Greedy time-ordered matching; returns (true index, detected index) pairs of matches.
+
+    Each true onset, in time order, takes the earliest detected onset not yet taken whose
+    distance is at most ``window_samples``.
+    """
+    t = np.asarray(true_onsets, dtype=np.int64)
+    d = np.asarray(detected_onsets, dtype=np.int64)
+    pairs_t: list[int] = []
+    pairs_d: list[int] = []
+    j = 0
+    for i, onset in enumerate(t):
+        while j < d.size and d[j] < onset - window_samples:
+            j += 1
+        if j < d.size and abs(int(d[j]) - int(onset)) <= window_samples:
+            pairs_t.append(i)
+            pairs_d.append(j)
+            j += 1
+    return np.asarray(pairs_t, dtype=np.int64), np.asarray(pairs_d, dtype=np.int64)
+
+
+@dataclass(slots=True)
+class _Counts:
+    tp: int = 0
+    fp: int = 0
+    tn: int = 0
+    fn: int = 0
+    td_true: int = 0
+    td_matched: int = 0
+    td_det: int = 0
+
+    def add(self, other: _Counts) -> None:
+        for name in ("tp", "fp", "tn", "fn", "td_true", "td_matched", "td_det"):
+            setattr(self, name, getattr(self, name) + getattr(other, name))
+
+    def metrics(self, latencies_ms: FloatArray) -> ContactMetrics:
+        tp, fp, tn, fn = self.tp, self.fp, self.tn, self.fn
+        n = tp + fp + tn + fn
+        precision = _ratio(tp, tp + fp)
+        recall = _ratio(tp, tp + fn)
+        specificity = _ratio(tn, tn + fp)
+        rates = [r for r in (recall, specificity) if not math.isnan(r)]
+        f1 = _ratio(2 * tp, 2 * tp + fp + fn)
+        missed = self.td_true - self.td_matched
+        false = self.td_det - self.td_matched
+        lat = latencies_ms
+        return ContactMetrics(
+            accuracy=_ratio(tp + tn, n),
+            precision=precision,
+            recall=recall,
+            f1=f1,
+            balanced_accuracy=float(np.mean(rates)) if rates else math.nan,
+            iou=_ratio(tp, tp + fp + fn),
+            n_samples=n,
+            true_positive=tp,
+            false_positive=fp,
+            true_negative=tn,
+            false_negative=fn,
+            touchdowns_true=self.td_true,
+            touchdowns_matched=self.td_matched,
+            touchdowns_missed=missed,
+            touchdowns_false=false,
+            touchdown_recall=_ratio(self.td_matched, self.td_true),
+            false_touchdown_rate=_ratio(false, self.td_true),
+            latency_ms_median=float(np.median(lat)) if lat.size else math.nan,
+            latency_ms_p95=float(np.percentile(lat, 95)) if lat.size else math.nan,
+        )
+
+
+def evaluate(
+    truth: Mapping[str, ArrayLike],
+    detected: Mapping[str, ArrayLike],
+    *,
+    sample_rate_hz: float,
+    observable: Mapping[str, ArrayLike] | None = None,
+    match_window_s: float = DEFAULT_MATCH_WINDOW_S,
+) -> Evaluation:
+    """Score detected contacts against the truth, per wheel and pooled.
+
+    Args:
+        truth: motor id -> 0/1 true contact, on the samples of ``detected`` (labels on another
+            time base: :func:`~rimless.evaluate.align_labels` first).
+        detected: motor id -> 0/1 detected contact. Every id of ``truth`` must be there.
+        sample_rate_hz: sample rate, Hz (latencies and the match window).
+        observable: motor id -> bool per sample, where contact is observable (drive enabled);
+            ``None``: everywhere.
+        match_window_s: largest distance between a true and a detected touchdown that still
+            matches, s.
+    """
+    if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
+        raise RimlessError(f"sample_rate_hz: must be positive, got {sample_rate_hz}")
+    if not truth:
+        raise RimlessError("evaluate: no ground truth wheels")
+    window = match_window_s * sample_rate_hz
+    per_wheel: dict[str, ContactMetrics] = {}
+    timeline: dict[str, np.ndarray] = {}
+    obs_out: dict[str, BoolArray] = {}
+    lat_out: dict[str, FloatArray] = {}
+    pooled = _Counts()
+    for motor_id in sorted(truth):
+        if motor_id not in detected:
+            raise RimlessError(f"evaluate: no detection for wheel {motor_id}")
+        t = np.asarray(truth[motor_id]) != 0
+        d = np.asarray(detected[motor_id]) != 0
+        if t.shape != d.shape or t.ndim != 1:
+            raise RimlessError(
+                f"evaluate: wheel {motor_id}: truth {t.shape} and detection {d.shape} differ"
+            )
+        if observable is not None and motor_id in observable:
+            obs = np.asarray(observable[motor_id], dtype=bool)
+            if obs.shape != t.shape:
+                raise RimlessError(f"evaluate: wheel {motor_id}: observable has shape {obs.shape}")
+        else:
+            obs = np.ones(t.shape, dtype=bool)
+        c = _Counts(
+            tp=int(np.count_nonzero(t & d & obs)),
+            fp=int(np.count_nonzero(~t & d & obs)),
+            tn=int(np.count_nonzero(~t & ~d & obs)),
+            fn=int(np.count_nonzero(t & ~d & obs)),
+        )
+        on_t = touchdown_onsets(t, obs)
+        on_d = touchdown_onsets(d, obs)
+        mi, mj = match_touchdowns(on_t, on_d, window_samples=window)
+        c.td_true, c.td_det, c.td_matched = int(on_t.size), int(on_d.size), int(mi.size)
+        lat = (on_d[mj] - on_t[mi]).astype(np.float64) * (1000.0 / sample_rate_hz)
+        per_wheel[motor_id] = c.metrics(lat)
+        pooled.add(c)
+        err = np.zeros(t.shape, dtype=np.int8)
+        err[d & ~t & obs] = 1
+        err[~d & t & obs] = -1
+        timeline[motor_id] = err
+        obs_out[motor_id] = obs
+        lat_out[motor_id] = lat
+    all_lat = np.concatenate([lat_out[k] for k in sorted(lat_out)])
+    return Evaluation(
+        per_wheel=MappingProxyType(per_wheel),
+        pooled=pooled.metrics(all_lat),
+        error_timeline=MappingProxyType(timeline),
+        observable=MappingProxyType(obs_out),
+        latencies_ms=MappingProxyType(lat_out),
+    )

@@ -1,0 +1,37 @@
+"""Savitzky-Golay filtering, offline and streaming, and acceleration from velocity.
+
+Depends only on numpy and scipy. See ``docs/signal.md`` for the filters, their delays and the
+warm-up policy of the streaming form.
+"""
+
+from __future__ import annotations
+
+from rimless.signal.derivative import (
+    FINITE_DIFFERENCE_DELAY_SAMPLES,
+    finite_difference_acceleration,
+    savgol_acceleration,
+)
+from rimless.signal.savgol import (
+    DEFAULT_DELTA_S,
+    DEFAULT_ORDER,
+    DEFAULT_WINDOW,
+    effective_window,
+    savgol_delay_samples,
+    savgol_smooth,
+)
+from rimless.signal.streaming import EvaluateAt, SavgolState, StreamingSavgol
+
+__all__ = [
+    "DEFAULT_DELTA_S",
+    "DEFAULT_ORDER",
+    "DEFAULT_WINDOW",
+    "FINITE_DIFFERENCE_DELAY_SAMPLES",
+    "EvaluateAt",
+    "SavgolState",
+    "StreamingSavgol",
+    "effective_window",
+    "finite_difference_acceleration",
+    "savgol_acceleration",
+    "savgol_delay_samples",
+    "savgol_smooth",
+]

@@ -1,0 +1,56 @@
+"""``rimless detect`` and ``rimless calibrate`` end to end on a synthetic recording."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import h5py
+import pytest
+
+from rimless.cli.main import main
+from rimless.detect.synthetic import synthetic_recording
+from rimless.io import write_recording
+
+
+@pytest.fixture(scope="module")
+def rec_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("rec") / "rec.h5"
+    write_recording(path, synthetic_recording(gait="tripod", duration_s=3.0, seed=2))
+    return path
+
+
+@pytest.mark.parametrize("method", ["ours", "static", "calculated"])
+def test_detect_writes_canonical_layout(
+    rec_path: Path, tmp_path: Path, method: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "contacts.h5"
+    assert main(["detect", str(rec_path), "--method", method, "-o", str(out)]) == 0
+    with h5py.File(out, "r") as f:
+        assert f["/time"].shape == (300,)
+        assert set(f["/contact"]) == {f"{i:02d}" for i in range(1, 7)}
+        assert "/contact_probability/01" in f
+    printed = capsys.readouterr().out
+    assert "all" in printed
+    assert "F1" in printed
+    # refuses to overwrite without --force
+    assert main(["detect", str(rec_path), "--method", method, "-o", str(out)]) == 2
+    assert main(["detect", str(rec_path), "--online", "-o", str(out), "--force"]) == 0
+
+
+def test_calibrate_then_detect(rec_path: Path, tmp_path: Path) -> None:
+    cal = tmp_path / "cal.toml"
+    assert main(["calibrate", str(rec_path), "-o", str(cal)]) == 0
+    assert "gain" in cal.read_text()
+    out = tmp_path / "c.csv"
+    assert main(["detect", str(rec_path), "--calibration", str(cal), "-o", str(out)]) == 0
+    assert out.read_text().splitlines()[0].startswith("time")
+
+
+def test_bad_calibration_is_one_line_error(
+    rec_path: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text("not toml [")
+    code = main(["detect", str(rec_path), "--calibration", str(bad), "-o", str(tmp_path / "x.h5")])
+    assert code == 2
+    assert "bad.toml" in capsys.readouterr().err

@@ -1,0 +1,82 @@
+"""Metrics against hand-computed answers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rimless.errors import RimlessError
+from rimless.evaluate import align_labels, evaluate, match_touchdowns, touchdown_onsets
+
+
+def test_per_sample_scores_by_hand() -> None:
+    truth = {"01": np.array([0, 0, 1, 1, 1, 1, 0, 0, 1, 1])}
+    det = {"01": np.array([0, 1, 1, 1, 0, 1, 0, 0, 0, 1])}
+    ev = evaluate(truth, det, sample_rate_hz=100.0, match_window_s=0.02)
+    m = ev.per_wheel["01"]
+    # TP 4 (2,3,5,9)  FP 1 (1)  FN 2 (4,8)  TN 3 (0,6,7)
+    assert (m.true_positive, m.false_positive, m.false_negative, m.true_negative) == (4, 1, 2, 3)
+    assert m.accuracy == pytest.approx(0.7)
+    assert m.precision == pytest.approx(0.8)
+    assert m.recall == pytest.approx(4 / 6)
+    assert m.f1 == pytest.approx(8 / 11)
+    assert m.iou == pytest.approx(4 / 7)
+    assert m.balanced_accuracy == pytest.approx((4 / 6 + 3 / 4) / 2)
+    # touchdowns: true at 2, 8; detected at 1, 5, 9 -> 2~1 (-10 ms), 8~9 (+10 ms); 5 false
+    assert (m.touchdowns_true, m.touchdowns_matched, m.touchdowns_false) == (2, 2, 1)
+    assert m.touchdowns_missed == 0
+    assert m.latency_ms_median == pytest.approx(0.0)
+    np.testing.assert_array_equal(ev.error_timeline["01"], [0, 1, 0, 0, -1, 0, 0, 0, -1, 0])
+    assert ev.pooled.accuracy == pytest.approx(0.7)
+
+
+def test_observable_mask_and_pooling() -> None:
+    truth = {"01": np.array([1, 1, 0, 0]), "02": np.array([0, 1, 1, 1])}
+    det = {"01": np.array([0, 1, 0, 0]), "02": np.array([0, 0, 1, 1])}
+    obs = {"01": np.array([False, True, True, True]), "02": np.ones(4, dtype=bool)}
+    ev = evaluate(truth, det, sample_rate_hz=10.0, observable=obs)
+    assert ev.per_wheel["01"].accuracy == 1.0
+    assert ev.per_wheel["01"].n_samples == 3
+    assert ev.error_timeline["01"][0] == 0
+    assert ev.pooled.n_samples == 7
+    assert ev.pooled.accuracy == pytest.approx(6 / 7)
+    # wheel 02: true onset at 1, detected at 2: 100 ms late at 10 Hz
+    assert ev.per_wheel["02"].latency_ms_median == pytest.approx(100.0)
+    d = ev.to_dict()
+    assert d["per_wheel"]["01"]["precision"] == 1.0
+    assert d["per_wheel"]["01"]["latency_ms_median"] is None  # no touchdowns: NaN -> None
+
+
+def test_onsets_and_matching() -> None:
+    np.testing.assert_array_equal(touchdown_onsets([1, 0, 1, 1, 0, 1]), [2, 5])
+    np.testing.assert_array_equal(touchdown_onsets([0, 1, 0, 1], [True, True, False, True]), [1])
+    ti, di = match_touchdowns([10, 20, 30], [8, 19, 21, 50], window_samples=3)
+    np.testing.assert_array_equal(ti, [0, 1])
+    np.testing.assert_array_equal(di, [0, 1])
+
+
+def test_nan_when_undefined() -> None:
+    ev = evaluate({"01": np.zeros(5)}, {"01": np.zeros(5)}, sample_rate_hz=100.0)
+    m = ev.per_wheel["01"]
+    assert m.accuracy == 1.0
+    assert math.isnan(m.precision)
+    assert math.isnan(m.touchdown_recall)
+    assert m.balanced_accuracy == 1.0
+
+
+def test_errors() -> None:
+    with pytest.raises(RimlessError, match="02"):
+        evaluate({"02": np.zeros(3)}, {"01": np.zeros(3)}, sample_rate_hz=100.0)
+    with pytest.raises(RimlessError, match="differ"):
+        evaluate({"01": np.zeros(3)}, {"01": np.zeros(4)}, sample_rate_hz=100.0)
+
+
+def test_align_labels_sample_and_hold() -> None:
+    label_t = np.array([0.0, 1 / 60, 2 / 60, 3 / 60])
+    labels = np.array([0, 1, 1, 0])
+    target = np.array([0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06])
+    # latest label at or before: 0,0,1,1,2,3(0.05>=0.05),3
+    np.testing.assert_array_equal(align_labels(label_t, labels, target), [0, 0, 1, 1, 1, 0, 0])
+    np.testing.assert_array_equal(align_labels([1.0], [1], [0.0, 2.0]), [1, 1])
