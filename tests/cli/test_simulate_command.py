@@ -1,0 +1,52 @@
+"""``rimless simulate`` end to end."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rimless.cli.main import main
+from rimless.io import read_recording
+
+
+def test_simulate_writes_a_deterministic_recording(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    a = tmp_path / "a.h5"
+    b = tmp_path / "b.h5"
+    args = ["simulate", "rover-tripod", "--duration", "1.5", "--seed", "4", "--current-gain", "0.1"]
+    assert main([*args, "-o", str(a)]) == 0
+    assert main([*args, "-o", str(b)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    ra, rb = read_recording(a), read_recording(b)
+    np.testing.assert_array_equal(ra.motors["03"].current_a, rb.motors["03"].current_a)
+    assert ra.attrs["current_gain"] == 0.1
+    assert main([*args, "-o", str(a)]) == 2  # exists, no --force
+    assert "exists" in capsys.readouterr().err
+    assert main([*args, "-o", str(a), "--force"]) == 0
+
+
+def test_simulate_usage_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = str(tmp_path / "x.h5")
+    assert main(["simulate", "-o", out]) == 2
+    assert "CASE" in capsys.readouterr().err
+    assert main(["simulate", "rover-sync", "--gait", "tripod", "-o", out]) == 2
+    assert "gait" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["simulate", "rover-sync", "--terrain", "bumpy", "-o", out])
+
+
+def test_simulate_video_gif(tmp_path: Path) -> None:
+    from PIL import Image
+
+    gif = tmp_path / "v.gif"
+    out = tmp_path / "v.h5"
+    code = main(
+        ["simulate", "wheel-fixed-height", "--duration", "0.5", "--video", str(gif), "-o", str(out)]
+    )
+    assert code == 0
+    with Image.open(gif) as im:
+        assert getattr(im, "n_frames", 1) >= 5
+    assert read_recording(out).attrs["case"] == "wheel-fixed-height"
