@@ -27,8 +27,8 @@ demo: $(VENV)/.installed-all
 
 test: $(VENV)/.installed-test
 	bash scripts/ensure-system-deps.sh render browser
-	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/ruff check src tests $(wildcard benchmarks)
+	$(BIN)/ruff format --check src tests $(wildcard benchmarks)
 	$(BIN)/mypy
 	$(BIN)/python -m pytest -n 2 -q
 

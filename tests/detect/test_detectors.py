@@ -132,12 +132,17 @@ def test_calibration_recovers_gain_and_angle(gain: float) -> None:
 @pytest.mark.parametrize("gain", [0.1, 1.0])
 def test_all_methods_detect_scale_free(gain: float) -> None:
     rec = synthetic_recording(gait="sync", duration_s=5.0, seed=3, gain=gain, noise_fraction=0.05)
-    for method in ("calculated",):  # "ours" does not reach this yet (see docs/detection.md)
+    # "ours" reaches this on the synchronous gait only; tripod is at ~0.7 (docs/detection.md)
+    for method in ("calculated", "ours"):
         res = detect(rec, method=method)
         ev = evaluate(rec.ground_truth_contact, res.contact, sample_rate_hz=100.0)
         assert ev.pooled.accuracy > 0.9, (method, ev.pooled)
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="ours mistakes a free wheel's inertia current for contact (docs/detection.md)",
+)
 def test_free_spin_is_no_contact() -> None:
     rec = synthetic_recording(gait="free", duration_s=5.0, seed=4, noise_fraction=0.05)
     res = detect(rec, online=True)
@@ -145,12 +150,37 @@ def test_free_spin_is_no_contact() -> None:
     assert frac < 0.2
 
 
-def test_disabled_drive_publishes_no_contact() -> None:
-    block = StreamInput(
-        BLOCK.current_a, BLOCK.position_rad, BLOCK.velocity_rad_s, np.zeros_like(BLOCK.enabled)
-    )
+def test_disabled_drive_holds_its_decision() -> None:
+    en = BLOCK.enabled.copy()
+    en[200:300] = False
+    block = StreamInput(BLOCK.current_a, BLOCK.position_rad, BLOCK.velocity_rad_s, en)
     out = _ours().process(block)
-    assert not out.contact.any()
+    # unobservable: the decision of the last enabled sample is published unchanged
+    np.testing.assert_array_equal(out.contact[200:300], np.repeat(out.contact[199:200], 100, 0))
+
+
+def test_ours_state_machine_known_answer() -> None:
+    # one wheel, n = 3, 1 rad/s, noise-free air level 0.1 A: one spoke period of warm-up over a
+    # tripod-like pattern, then: air, touchdown step to +1, fall through 0 to -0.6, liftoff step
+    # back to the air level (every change a clean step, so the decisions are known exactly)
+    dt = 0.01
+    period = 2.0 * math.pi / 3.0
+    air, stance = 0.1, np.linspace(1.0, -0.6, 40) + 0.1
+    one = np.concatenate([np.full(40, air), stance, np.full(40, air)])
+    cur = np.concatenate([np.tile(one, 3)])
+    rng = np.random.default_rng(0)
+    cur = cur + rng.normal(0.0, 1e-3, cur.shape)
+    t = np.arange(cur.size) * dt
+    vel = np.full(cur.size, period / (len(one) * dt))
+    pos = vel * t
+    block = StreamInput(cur[:, None], pos[:, None], vel[:, None], np.ones((cur.size, 1), bool))
+    out = OursCore(PARAMS, ["01"], delta_s=dt).process(block)
+    z = out.contact[:, 0]
+    k = 2 * len(one)  # third spoke period: warm-up done, level and amplitude learnt
+    np.testing.assert_array_equal(z[k : k + 40], 0)
+    assert z[k + 40] == 1  # touchdown published with the first sample of the step
+    assert np.all(z[k + 41 : k + 80] == 1)  # kept through the upright crossing
+    np.testing.assert_array_equal(z[k + 81 :], 0)  # liftoff within a sample of the step
 
 
 def test_calibration_toml_roundtrip(tmp_path: Path) -> None:

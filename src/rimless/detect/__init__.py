@@ -15,7 +15,7 @@ from rimless.detect.calibration import (
     save_calibration,
 )
 from rimless.detect.modelterms import gravity_shape, spoke_deviation_rad
-from rimless.detect.ours import WARMUP_SAMPLES, OursCore
+from rimless.detect.ours import OursCore
 from rimless.detect.result import DetectionResult, DetectionTraces
 from rimless.detect.shortcontact import ShortContactFilter, short_contact_filter
 from rimless.detect.stream import DelayLine, StreamingDetector, StreamInput, StreamOutput
@@ -30,7 +30,6 @@ from rimless.detect.thesis import (
 __all__ = [
     "METHODS",
     "ONLINE_CALIBRATION_S",
-    "WARMUP_SAMPLES",
     "CalculatedCore",
     "Calibration",
     "CalibrationResult",

@@ -1,34 +1,37 @@
-"""Our detector: a momentum-observer residual and a two-state HMM forward filter, per wheel.
+"""Our detector: the gravity residual's level and the direction of its steps, per wheel.
 
-Per wheel and sample (all wheels at once, arrays of shape ``(motors,)``):
+Physics (docs/detection.md): in the air the current is a constant ``b`` (offset plus friction)
+plus noise; a standing spoke adds the gravity torque ``~ A s(psi)``, ``s = -sin(psi)/sin(pi/n)``
+(eq. 3.28-3.31), which is positive after a touchdown (the foot lifts the body), falls smoothly
+through 0 with the foot upright and is negative before liftoff (the body falls forward). So a
+touchdown is an upward step of the direction-normalised residual ``y = sgn(w) (I - b)`` to a
+positive level; a liftoff is an upward step from a negative level back to ~0; the spoke
+transfer of a synchronous gait is an upward step from negative to positive; and the only place
+where a wheel in contact has ``y ~ 0`` is the downward zero crossing with the foot upright.
 
-1. Residual, momentum-observer form (Haddadin, De Luca, Albu-Schaeffer, IEEE T-RO 2017): the
-   external (gravity) load in current units, ``r <- r + a [(I - b) - k_J g dv/dt - r]`` with
-   ``a = 1/2`` (a 20 ms observer time constant at 100 Hz), ``b`` the free-running baseline
-   (offset + friction), ``k_J`` the model's inertia current per rad/s^2 and ``g`` the current
-   scale, estimated as the contact amplitude over the model's peak gravity current. The
-   velocity enters only through its increment ``dv`` (the momentum), never differentiated on
-   its own.
-2. Shape: under contact, ``r ~ N(A s(psi), sigma^2)`` with ``s = -sin(psi)/sin(pi/n)`` the
-   model's normalised gravity-torque shape (the falling half scaled by eta^2: the gearbox
-   passes power back at eta instead of 1/eta, ERRATA 6) and ``A > 0`` an unknown amplitude
-   (scale x load); free, ``r ~ N(0, sigma^2)``. Where ``s ~ 0`` (a foot upright, where the
-   thesis's I_f and I_c cross) the likelihoods coincide and the filter keeps its state.
-3. HMM forward filter over {free, contact}. The transition prior depends on the wheel angle:
-   the chance to switch grows with the angle turned, ``1 - exp(-lambda |dphi|)`` with half a
-   switch per spoke period expected, plus a floor of 1e-3 per sample; a wheel that does not
-   turn keeps its state.
-4. Online adaptation, all scale-free: sigma from a running median of ``|r - E[r]|`` (MAD x
-   1.4826, a multiplicative quantile tracker); ``A`` by posterior-weighted least squares with
-   exponential forgetting (2 s), floored at 3 sigma so that a wheel that never touches keeps a
-   clear "contact" hypothesis to reject; the baseline ``b`` as an exponential mean (1 s) of the
-   current less the expected contact part; the angle reference (mod 2 pi/n) as the best of a
-   grid of 24 candidate shapes by exponentially forgotten (5 s) correlation with ``r``.
-5. Decision: posterior > 0.6 switches on, < 0.4 off (hysteresis).
+The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
 
-The first ``WARMUP_SAMPLES`` samples initialise baseline and sigma (median and MAD of those
-samples); meanwhile the detector publishes contact (a rover at power-up stands on its wheels).
-Delay 0: the decision about sample ``k`` is published with sample ``k``.
+- zones: ``y > th`` above, ``y < -th`` below, else the band;
+- free -> contact when ``y`` is above (touchdown), or below for ``NEGATIVE_SAMPLES`` samples in
+  a row (a load that drives the wheel, e.g. downhill or at start-up);
+- contact -> free when ``y`` enters the band from below (liftoff; mid-way through a spoke
+  transfer this gives the short gap the truth has there too), or stays in the band, entered from
+  above, for longer than ``CROSSING_MARGIN`` times the angle the contact curve needs to cross
+  it (the foot upright: the state is kept while the two hypotheses coincide);
+- thresholds scale-free: ``th = max(K_SIGMA sigma_y, BAND_FRACTION A)`` with ``sigma`` the noise
+  (median of ``|dI|`` times 1.4826/sqrt 2, a robust standard deviation, tracked online) and
+  ``A`` the contact amplitude (a running ``AMPLITUDE_QUANTILE`` quantile of ``|y|`` in
+  contact); ``y`` is the mean of the last ``L`` samples, ``L`` the smallest of 1..``MAX_MEAN``
+  that brings ``K_SIGMA sigma / sqrt(L)`` within ``BAND_FRACTION A`` (only noisy recordings
+  pay latency);
+- the air level ``b`` starts as the median current over the first spoke period turned (a
+  symmetric contact curve and an air phase both have their median at ``b``) and then follows
+  the current in the air, with a memory of ``BASELINE_SPOKES`` spoke periods turned.
+
+Start-up: until the wheel has turned one spoke period with the drive enabled it publishes
+contact (a rover at power-up stands on its wheels). A wheel that does not turn keeps its state
+unless the evidence is unambiguous. A disabled drive is unobservable: its last decision is
+kept and published. Delay 0: the decision about sample ``k`` is published with sample ``k``.
 """
 
 from __future__ import annotations
@@ -38,31 +41,46 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from rimless._typing import FloatArray
 from rimless.detect.calibration import WheelCalibration
-from rimless.detect.modelterms import model_terms
 from rimless.detect.stream import StreamInput, StreamOutput
 from rimless.params import Params
 
-__all__ = ["WARMUP_SAMPLES", "OursCore"]
+__all__ = [
+    "AMPLITUDE_QUANTILE",
+    "BAND_FRACTION",
+    "BASELINE_SPOKES",
+    "CROSSING_MARGIN",
+    "DEEP_FACTOR",
+    "K_SIGMA",
+    "MAX_MEAN",
+    "NEGATIVE_SAMPLES",
+    "OursCore",
+]
 
-WARMUP_SAMPLES = 10
-_OBSERVER_GAIN = 0.5
-_BASELINE_TIME_S = 1.0
-_AMPLITUDE_TIME_S = 2.0
-_ANGLE_TIME_S = 5.0
-_QUANTILE_STEP = 0.03
-_AMPLITUDE_FLOOR_SIGMA = 3.0
-_SWITCHES_PER_SPOKE = 0.5
-_HAZARD_FLOOR = 1e-3
-_ON, _OFF = 0.6, 0.4
-_ANGLE_GRID = 24
-_LOGIT_CLIP = 30.0
+K_SIGMA = 3.0
+"""Band half-width in noise sigmas (a Gaussian sample leaves it with probability 0.3 %)."""
+BAND_FRACTION = 0.25
+"""Band half-width as a fraction of the contact amplitude."""
+AMPLITUDE_QUANTILE = 0.9
+"""The contact amplitude A is this quantile of |y| in contact."""
+MAX_MEAN = 4
+"""At most this many samples are averaged (noisy recordings)."""
+CROSSING_MARGIN = 3.0
+"""A band entered from above is left to air after this many expected crossing angles."""
+NEGATIVE_SAMPLES = 3
+"""Samples in a row below the band that mean contact when coming from the air."""
+BASELINE_SPOKES = 1.0
+"""Memory of the air level, spoke periods turned."""
+DEEP_FACTOR = 1.0
+"""A liftoff from below needs the stance to have reached -DEEP_FACTOR th."""
+_DIRECTION_DEADBAND_RAD_S = 0.05
+_QSTEP = 0.02
 _MAD_TO_SIGMA = 1.4826
+_WARM_MAX = 4096
 
 
 class OursCore:
-    """The streaming core (module docstring); ``process`` loops over samples, not motors."""
+    """The streaming core (module docstring)."""
 
     delay_samples = 0
 
@@ -76,78 +94,38 @@ class OursCore:
         angle_references_rad: Sequence[float | None] | None = None,
         variant: str = "physical",
     ) -> None:
+        del wheels, angle_references_rad, variant  # scale-free: needs none of them
         self.motor_ids = tuple(motor_ids)
         m = len(self.motor_ids)
         n = params.geometry.spoke_count
         self.n = n
         self.dt = float(delta_s)
-        # model constants per wheel at scale 1: inertia current per rad/s^2, peak gravity current
-        k_j = np.empty(m)
-        peak = np.empty(m)
-        for i, mid in enumerate(self.motor_ids):
-            inertia, _ = model_terms(
-                params,
-                mid,
-                angle_rad=np.array([0.0]),
-                velocity_rad_s=np.array([1.0]),
-                acceleration_rad_s2=np.array([1.0]),
-                variant="physical",
-            )
-            _, grav = model_terms(
-                params,
-                mid,
-                angle_rad=np.array([math.pi - math.pi / n + 1e-6]),
-                velocity_rad_s=np.array([1.0]),
-                acceleration_rad_s2=np.array([0.0]),
-                variant="physical",
-            )
-            k_j[i] = float(inertia[0])
-            peak[i] = max(abs(float(grav[0])), 1e-12)
-        self._k_j = k_j
-        self._peak = peak
-        self._lambda = _SWITCHES_PER_SPOKE * n / (2.0 * math.pi)
-        self._grid = np.arange(_ANGLE_GRID) * (2.0 * math.pi / n / _ANGLE_GRID)
+        self.period = 2.0 * math.pi / n
         self._sin_pin = math.sin(math.pi / n)
-        self._eta2 = params.drive.gearbox_efficiency**2
-        self._a_b = self.dt / _BASELINE_TIME_S
-        self._a_a = self.dt / _AMPLITUDE_TIME_S
-        self._a_d = self.dt / _ANGLE_TIME_S
-        # state
-        self._seen = 0
-        self._warm_i: list[FloatArray] = []
+        self.started = np.zeros(m, dtype=bool)
+        self.warm = np.ones(m, dtype=bool)
+        self.turned = np.zeros(m)
+        self._warm_buf: list[np.ndarray] = []
+        self._warm_rows = np.zeros(m, dtype=np.int64)
         self.b = np.zeros(m)
-        self.r = np.zeros(m)
-        self.q = np.ones(m)
-        self.logit = np.zeros(m)
-        self.decision = np.ones(m, dtype=np.uint8)
-        self.num_a = np.zeros(m)
-        self.den_a = np.zeros(m)
+        self.q_d = np.zeros(m)  # median |dI|
         self.amp = np.zeros(m)
-        self.s_rs = np.zeros((m, _ANGLE_GRID))
-        self.s_ss = np.full((m, _ANGLE_GRID), 1e-12)
-        self.delta = np.zeros(m)
-        self._known_ref = np.zeros(m, dtype=bool)
-        self._init_amp = np.full(m, np.nan)
-        if angle_references_rad is not None:
-            for i, ref in enumerate(angle_references_rad):
-                if ref is not None:
-                    self.delta[i] = float(ref)
-                    self._known_ref[i] = True
-        if wheels is not None:
-            self._init_amp = np.array([w.gain for w in wheels]) * peak
-        self.v_prev = np.zeros(m)
+        self.direction = np.ones(m)
+        self.z = np.ones(m, dtype=np.uint8)
+        self.last_zone = np.ones(m)
+        self.band_rad = np.zeros(m)
+        self.neg_count = np.zeros(m)
+        self.low = np.zeros(m)
+        self.buf = np.zeros((MAX_MEAN, m))
         self.pos_prev = np.zeros(m)
+        self.cur_prev = np.zeros(m)
 
-    def _start(self, block: StreamInput) -> None:
-        cur = np.asarray(self._warm_i)
-        med = np.median(cur, axis=0)
-        mad = np.median(np.abs(cur - med), axis=0)
-        spread = np.maximum(mad * _MAD_TO_SIGMA, 1e-9 * (np.abs(med) + 1e-9))
-        self.b = med
-        self.q = spread / _MAD_TO_SIGMA
-        amp0 = np.where(np.isfinite(self._init_amp), self._init_amp, 0.0)
-        self.amp = np.maximum(amp0, _AMPLITUDE_FLOOR_SIGMA * spread)
-        del block
+    def _end_warmup(self, done: np.ndarray) -> None:
+        rows = np.asarray(self._warm_buf)
+        for i in np.flatnonzero(done):
+            col = rows[-self._warm_rows[i] :, i] if self._warm_rows[i] else rows[-1:, i]
+            self.b[i] = float(np.median(col))
+            self.amp[i] = float(np.quantile(np.abs(col - self.b[i]), AMPLITUDE_QUANTILE))
 
     def process(self, block: StreamInput) -> StreamOutput:
         """One published decision per input row."""
@@ -164,80 +142,88 @@ class OursCore:
             block.velocity_rad_s,
             block.enabled,
         )
-        n = self.n
-        period = 2.0 * math.pi / n
+        sin_pin = self._sin_pin
         for k in range(rows):
             cur = cur_all[k]
             pos = pos_all[k]
             vel = vel_all[k]
-            if self._seen < WARMUP_SAMPLES:
-                self._warm_i.append(cur.copy())
-                self._seen += 1
-                self.v_prev = vel.copy()
-                self.pos_prev = pos.copy()
-                if self._seen == WARMUP_SAMPLES:
-                    self._start(block)
-                contact[k] = en_all[k].astype(np.uint8)
-                prob[k] = 0.5
-                filt[k] = cur
-                free[k] = cur
-                cont[k] = cur
-                continue
             en = en_all[k]
-            self._seen += 1
-            psi = np.mod(pos + self.delta - math.pi + math.pi / n, period) - math.pi / n
-            s = -np.sin(psi) / self._sin_pin
-            # the gearbox passes the load back at eta, not 1/eta (ERRATA 6): shape of I_c - I_f
-            s = np.where(s * vel >= 0.0, s, self._eta2 * s)
-            gain = self.amp / self._peak
-            inertial = self._k_j * gain * (vel - self.v_prev) / self.dt
-            r = self.r + _OBSERVER_GAIN * ((cur - self.b) - inertial - self.r)
-            sigma = _MAD_TO_SIGMA * self.q
-            # predict (angle-dependent hazard), then update
-            hazard = 1.0 - np.exp(-self._lambda * np.abs(pos - self.pos_prev)) + _HAZARD_FLOOR
-            p = 1.0 / (1.0 + np.exp(-self.logit))
-            p_pred = p * (1.0 - hazard) + (1.0 - p) * hazard
-            a_s = self.amp * s
-            llr = a_s * (2.0 * r - a_s) / (2.0 * sigma * sigma)
-            logit = np.log(p_pred) - np.log1p(-p_pred) + llr
-            logit = np.clip(logit, -_LOGIT_CLIP, _LOGIT_CLIP)
-            p = 1.0 / (1.0 + np.exp(-logit))
-            # adapt (only where the drive is enabled)
-            e = r - p * a_s
-            q = self.q * (1.0 + _QUANTILE_STEP * np.where(np.abs(e) > self.q, 1.0, -1.0))
-            b = self.b + self._a_b * ((cur - inertial - p * a_s) - self.b)
-            num = self.num_a + self._a_a * (p * r * s - self.num_a)
-            den = self.den_a + self._a_a * (p * s * s - self.den_a)
-            amp_ls = np.where(den > 1e-6, num / np.maximum(den, 1e-12), self.amp)
-            amp = np.maximum(amp_ls, _AMPLITUDE_FLOOR_SIGMA * _MAD_TO_SIGMA * q)
-            sg = -np.sin(
-                np.mod(pos[:, None] + self._grid[None, :] - math.pi + math.pi / n, period)
-                - math.pi / n
+            first = en & ~self.started
+            self.pos_prev = np.where(first, pos, self.pos_prev)
+            self.cur_prev = np.where(first, cur, self.cur_prev)
+            self.started |= en
+            dphi = np.where(en, np.abs(pos - self.pos_prev), 0.0)
+            # noise: running median of |dI| (multiplicative quantile tracker)
+            d_i = np.abs(cur - self.cur_prev)
+            q0 = np.where(self.q_d > 0.0, self.q_d, np.maximum(d_i, 1e-12))
+            q_new = q0 * (1.0 + _QSTEP * np.where(d_i > q0, 1.0, -1.0))
+            self.q_d = np.where(en, q_new, self.q_d)
+            sigma = self.q_d * (_MAD_TO_SIGMA / math.sqrt(2.0))
+            if self.warm.any():
+                self.turned += dphi
+                self._warm_buf.append(cur.copy())
+                if len(self._warm_buf) > _WARM_MAX:
+                    self._warm_buf.pop(0)
+                self._warm_rows = np.minimum(self._warm_rows + (self.warm & en), _WARM_MAX)
+                done = self.warm & (self.turned >= self.period)
+                if done.any():
+                    self._end_warmup(done)
+                    self.warm &= ~done
+                if not self.warm.any():
+                    self._warm_buf = []
+            moving = np.abs(vel) > _DIRECTION_DEADBAND_RAD_S
+            self.direction = np.where(moving, np.sign(vel), self.direction)
+            y_raw = self.direction * (cur - self.b)
+            self.buf = np.roll(self.buf, 1, axis=0)
+            self.buf[0] = y_raw
+            # averaging length: the least L with K sigma / sqrt(L) <= BAND_FRACTION A
+            need = np.minimum((K_SIGMA * sigma) / np.maximum(BAND_FRACTION * self.amp, 1e-300), 1e3)
+            ell = np.clip(np.ceil(need * need), 1, MAX_MEAN).astype(np.int64)
+            csum = np.cumsum(self.buf, axis=0)
+            y = csum[ell - 1, np.arange(m)] / ell
+            th = np.maximum(K_SIGMA * sigma / np.sqrt(ell), BAND_FRACTION * self.amp)
+            zone = np.where(y > th, 1.0, np.where(y < -th, -1.0, 0.0))
+            z = self.z
+            # contact -> free
+            in_band = zone == 0.0
+            # a liftoff comes from well below (the stance's negative end) back past -th/2
+            deep = np.where(zone < 0.0, np.minimum(self.low, y), np.where(in_band, self.low, 0.0))
+            from_below = (
+                in_band & (self.last_zone < 0.0) & (y > -0.5 * th) & (deep < -DEEP_FACTOR * th)
             )
-            s_rs = self.s_rs + self._a_d * (r[:, None] * sg - self.s_rs)
-            s_ss = self.s_ss + self._a_d * (sg * sg - self.s_ss)
-            best = np.argmax(s_rs / np.sqrt(s_ss), axis=1)
-            delta = np.where(self._known_ref, self.delta, self._grid[best])
-            dec = np.where(p > _ON, 1, np.where(p < _OFF, 0, self.decision)).astype(np.uint8)
-            # commit where enabled; a disabled drive keeps its state and publishes 0
-            self.r = np.where(en, r, 0.0)
-            self.logit = np.where(en, logit, self.logit)
-            self.q = np.where(en, q, self.q)
-            self.b = np.where(en, b, self.b)
-            self.num_a = np.where(en, num, self.num_a)
-            self.den_a = np.where(en, den, self.den_a)
-            self.amp = np.where(en, amp, self.amp)
-            self.s_rs = np.where(en[:, None], s_rs, self.s_rs)
-            self.s_ss = np.where(en[:, None], s_ss, self.s_ss)
-            self.delta = np.where(en, delta, self.delta)
-            self.decision = np.where(en, dec, self.decision).astype(np.uint8)
-            self.v_prev = vel
-            self.pos_prev = pos
-            contact[k] = np.where(en, dec, 0)
-            prob[k] = np.where(en, p, 0.0)
-            filt[k] = r + self.b
+            band_rad = np.where(in_band, self.band_rad + dphi, 0.0)
+            slope = np.maximum(np.maximum(self.amp, th), 1e-300) / sin_pin  # |dy/dpsi| near upright
+            timeout = CROSSING_MARGIN * 2.0 * th / slope
+            lift = (z == 1) & in_band & (from_below | (band_rad > timeout))
+            # free -> contact
+            neg = np.where(zone < 0.0, self.neg_count + 1.0, 0.0)
+            touch = (z == 0) & ((zone > 0.0) | (neg >= NEGATIVE_SAMPLES))
+            z_new = np.where(lift, 0, np.where(touch, 1, z)).astype(np.uint8)
+            z_new = np.where(self.warm, 1, z_new).astype(np.uint8)
+            upd = en & ~self.warm
+            # adapt: air level in the air, amplitude in contact
+            a_b = np.minimum(dphi / (BASELINE_SPOKES * self.period), 1.0)
+            air = upd & (z_new == 0) & in_band
+            self.b = np.where(air, self.b + a_b * (cur - self.b), self.b)
+            ay = np.abs(y)
+            step = _QSTEP * np.maximum(self.amp, th)
+            amp_new = self.amp + np.where(
+                ay > self.amp, step * AMPLITUDE_QUANTILE, -step * (1.0 - AMPLITUDE_QUANTILE)
+            )
+            self.amp = np.where(upd & (z_new == 1) & (dphi > 0.0), amp_new, self.amp)
+            self.z = np.where(en, z_new, self.z).astype(np.uint8)
+            self.last_zone = np.where(en & ~in_band, zone, self.last_zone)
+            self.band_rad = np.where(en, band_rad, self.band_rad)
+            self.neg_count = np.where(en, neg, self.neg_count)
+            self.low = np.where(en & ~(in_band & ~from_below), deep, self.low)
+            self.low = np.where(en & from_below, 0.0, self.low)
+            self.pos_prev = np.where(en, pos, self.pos_prev)
+            self.cur_prev = np.where(en, cur, self.cur_prev)
+            contact[k] = self.z
+            prob[k] = self.z
+            filt[k] = self.direction * y + self.b
             free[k] = self.b
-            cont[k] = self.b + a_s
+            cont[k] = self.b + self.direction * self.amp
         return StreamOutput(contact, prob, filt, free, cont)
 
     def flush(self) -> StreamOutput:
