@@ -1,0 +1,149 @@
+"""Campaigns: every file processed, failures isolated, memory bounded, Dask path."""
+
+from __future__ import annotations
+
+import csv
+import json
+import tracemalloc
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rimless.analyze import (
+    AnalyzeConfig,
+    CampaignResult,
+    DetectorSpec,
+    FileJob,
+    analyze_file,
+    expand_inputs,
+    make_jobs,
+    run_campaign,
+)
+from rimless.errors import OutputExistsError, RimlessError
+
+# test helpers beside this file (pytest runs with --import-mode=importlib)
+from tests.analyze._cheap import make_recordings
+
+__all__ = ["make_recordings"]  # the fixture, imported for pytest
+
+CHEAP = AnalyzeConfig(detectors=(DetectorSpec("static"),), max_points=200)
+
+
+def _traced(jobs: list[FileJob], out: Path) -> tuple[CampaignResult, int]:
+    """The campaign's result and the parent's peak traced memory above its start, bytes."""
+    tracemalloc.start()
+    try:
+        base, _ = tracemalloc.get_traced_memory()
+        result = run_campaign(jobs, out, config=CHEAP, n_jobs=2)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    return result, peak - base
+
+
+@pytest.mark.slow
+def test_200_files_with_a_corrupt_one_and_bounded_memory(
+    tmp_path: Path, make_recordings: Callable[..., list[Path]]
+) -> None:
+    paths = make_recordings(200)
+    bad = paths[0].parent / "run_0100_corrupt.h5"
+    bad.write_bytes(b"this is not an HDF5 file" * 10)
+    jobs = make_jobs(expand_inputs([str(paths[0].parent / "*.h5")]))
+    assert len(jobs) == 201
+    # warm up (first imports of plotly etc. in this process), then measure 40 and 201 files
+    run_campaign(jobs[:1], tmp_path / "warm", config=CHEAP)
+    small, peak_small = _traced(jobs[:40], tmp_path / "m40")
+    assert small.n_ok == 40
+    result, peak_large = _traced(jobs, tmp_path / "out")
+    assert result.n_files == 201
+    assert result.n_ok == 200
+    assert result.n_failed == 1
+    assert [f for f, _ in result.failures] == [str(bad)]
+    assert "run_0100_corrupt.h5" in result.failures[0][1]
+    assert result.exit_code == 0
+    # every file has its rows in the CSV, in order; the corrupt one is marked failed
+    with result.csv_path.open() as f:
+        rows = list(csv.DictReader(f))
+    files = list(dict.fromkeys(r["file"] for r in rows))
+    assert files == [j.path for j in jobs]
+    assert {r["status"] for r in rows if r["file"] == str(bad)} == {"failed"}
+    data = json.loads(result.json_path.read_text())
+    assert len(data["files"]) == 201
+    assert data["pooled"]["static (offline)"]["files"] == 200
+    page = result.report_path.read_text()
+    assert page.count('<details class="rec"') == 201
+    assert "not an HDF5 file" not in page or "failed" in page
+
+    # memory: the parent's peak does not grow with the number of files
+    section = len(analyze_file(jobs[1], CHEAP).section_html)
+    per_file = (peak_large - peak_small) / 161
+    assert per_file < 2048, (peak_small, peak_large, section)
+    assert per_file < section / 5  # keeping sections (or recordings) around would fail this
+
+
+def test_pooled_counts_equal_sum_of_files(
+    tmp_path: Path, make_recordings: Callable[..., list[Path]]
+) -> None:
+    paths = make_recordings(3)
+    result = run_campaign(make_jobs(paths), tmp_path / "out", config=CHEAP, n_jobs=1)
+    data = json.loads(result.json_path.read_text())
+    tp = sum(
+        m["values"]["true_positive"]
+        for f in data["files"]
+        for m in f["metrics"]
+        if m["wheel"] == "all"
+    )
+    pooled = result.pooled["static (offline)"]
+    assert pooled["true_positive"] == tp
+    counts = [int(pooled[k] or 0) for k in ("true_positive", "false_positive", "false_negative")]
+    assert pooled["iou"] == pytest.approx(counts[0] / sum(counts))
+
+
+def test_all_failing_exits_non_zero_and_refuses_overwrite(tmp_path: Path) -> None:
+    bad = tmp_path / "a.h5"
+    bad.write_bytes(b"garbage")
+    result = run_campaign(make_jobs([bad]), tmp_path / "out", config=CHEAP)
+    assert result.n_ok == 0
+    assert result.exit_code == 1
+    with pytest.raises(OutputExistsError, match=r"report\.html"):
+        run_campaign(make_jobs([bad]), tmp_path / "out", config=CHEAP)
+    run_campaign(make_jobs([bad]), tmp_path / "out", config=CHEAP, force=True)
+
+
+def test_unmatched_pattern_is_an_error(tmp_path: Path) -> None:
+    with pytest.raises(RimlessError, match="matches nothing"):
+        expand_inputs([str(tmp_path / "*.h5")])
+
+
+def test_png_outputs(tmp_path: Path, make_recordings: Callable[..., list[Path]]) -> None:
+    paths = make_recordings(1)
+    cfg = AnalyzeConfig(detectors=(DetectorSpec("static"),), png=True)
+    result = run_campaign(make_jobs(paths), tmp_path / "out", config=cfg)
+    pngs = list((tmp_path / "out" / "png").rglob("*.png"))
+    assert [p.name for p in pngs] == ["wheel_01.png"]
+    assert pngs[0].read_bytes()[:4] == b"\x89PNG"
+    assert result.n_ok == 1
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_matches_process_pool(
+    tmp_path: Path, make_recordings: Callable[..., list[Path]]
+) -> None:
+    distributed = pytest.importorskip("distributed")
+    paths = make_recordings(4)
+    jobs = make_jobs(paths)
+    local = run_campaign(jobs, tmp_path / "local", config=CHEAP, n_jobs=1)
+    # no warning filter: nothing of distributed's may escape (pytest: filterwarnings=error)
+    with distributed.LocalCluster(
+        n_workers=1, processes=False, threads_per_worker=1, dashboard_address=None
+    ) as cluster:
+        remote = run_campaign(
+            jobs, tmp_path / "dask", config=CHEAP, scheduler=cluster.scheduler_address
+        )
+    assert remote.n_ok == 4
+    assert remote.pooled == local.pooled
+    a = np.loadtxt(local.csv_path, delimiter=",", skiprows=1, usecols=(9,), dtype=str)
+    b = np.loadtxt(remote.csv_path, delimiter=",", skiprows=1, usecols=(9,), dtype=str)
+    np.testing.assert_array_equal(a, b)

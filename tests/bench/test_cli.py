@@ -1,0 +1,75 @@
+"""``rimless bench``: the JSON has the keys, --quick runs the pipeline on tiny inputs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from rimless.bench import quality, run_bench, scaling, throughput
+from rimless.cli.main import main
+
+
+@pytest.fixture
+def tiny(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Shrink the quick run to seconds: the pipeline is the same, the inputs tiny."""
+    monkeypatch.setattr(quality, "QUICK_RUNS", 1)
+    monkeypatch.setattr(quality, "QUICK_DURATION_S", 4.0)
+    monkeypatch.setattr(scaling, "QUICK_LENGTHS_S", (30.0, 60.0))
+    monkeypatch.setattr(scaling, "CHUNK_SAMPLES", 2_000)
+    monkeypatch.setattr(throughput, "QUICK_STEPS", 8_000)
+    monkeypatch.setattr(throughput, "QUICK_LOOP_STEPS", 300)
+    monkeypatch.setattr(throughput, "_SLOW", {"ours": {True: 1_000, False: 1_000}})
+
+
+@pytest.mark.slow
+@pytest.mark.usefixtures("tiny")
+def test_bench_quick_json_has_the_keys(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "bench.json"
+    code = main(
+        ["bench", "--quick", "--json", str(out), "--only", "quality", "--only", "throughput"]
+    )
+    assert code == 0
+    data = json.loads(out.read_text("utf-8"))
+    assert data["throughput"]["status"] == "measured"
+    assert data["throughput"]["samples_per_s"] > 0
+    assert data["throughput"]["speedup_vs_loop"] > 0
+    detectors = data["quality"]["detectors"]
+    assert set(detectors) == {
+        f"{m}/{mode}" for m in ("ours", "static", "calculated") for mode in ("offline", "online")
+    }
+    for metrics in detectors.values():
+        for key in ("accuracy", "f1", "touchdown_recall", "latency_ms_median"):
+            assert key in metrics
+        assert set(metrics["by_gain"]) == {"1", "0.1"}
+        assert 0.0 <= metrics["accuracy"] <= 1.0
+    names = {t["name"] for t in data["targets"]}
+    assert {"throughput.samples_per_s", "throughput.speedup_vs_loop"} <= names
+    assert "Targets" in capsys.readouterr().out
+    # an existing JSON is not overwritten without --force, before any work is done
+    assert main(["bench", "--quick", "--json", str(out), "--only", "quality"]) == 2
+
+
+@pytest.mark.slow
+@pytest.mark.usefixtures("tiny")
+def test_quick_scaling_onboard_simulator_sections() -> None:
+    report = run_bench(quick=True, sections=["scaling", "onboard", "simulator"]).to_dict()
+    rows = report["scaling"]["rows"]
+    assert [r["n_time_steps"] for r in rows] == [3000, 6000]
+    for row in rows:
+        assert row["elapsed_s"] > 0
+        assert row["peak_rss_growth_bytes"] >= 0
+        assert 0.0 <= row["contact_fraction"] <= 1.0
+    assert report["onboard"]["tick"]["n_ticks"] > 0
+    assert report["onboard"]["dds_latency"] == "not measured: no onboard node yet"
+    assert report["simulator"]["real_time_factor"] > 0
+    statuses = {t["name"]: t["status"] for t in report["targets"]}
+    assert set(statuses) == {
+        "scaling.time_exponent",
+        "scaling.memory_ratio_max",
+        "onboard.tick_median_us",
+        "onboard.tick_p99_us",
+        "simulator.real_time_factor",
+    }
+    assert all(s in {"pass", "FAIL"} for s in statuses.values())
