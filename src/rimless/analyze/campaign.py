@@ -477,6 +477,7 @@ def run_campaign(
                 cols = (
                     "detector",
                     "files",
+                    "accuracy",
                     "f1",
                     "balanced_accuracy",
                     "precision",

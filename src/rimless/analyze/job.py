@@ -239,6 +239,7 @@ def analyze_recording(recording: Recording, job: FileJob, config: AnalyzeConfig)
 
 
 _TABLE_METRICS = (
+    "accuracy",
     "f1",
     "balanced_accuracy",
     "precision",

@@ -19,6 +19,7 @@ __all__ = [
 ]
 
 _COLUMNS = (
+    ("accuracy", "accuracy"),
     ("f1", "F1"),
     ("balanced_accuracy", "bal. acc."),
     ("precision", "precision"),
