@@ -28,6 +28,8 @@ from rimless.bench.report import Section
 from rimless.bench.synthetic import synthetic_recording
 from rimless.bench.targets import planned_target
 from rimless.errors import OutputExistsError
+from rimless.io.hdf5 import dataset_options
+from rimless.io.layout import DEFAULT_COMPRESSION
 
 __all__ = [
     "CHUNK_SAMPLES",
@@ -42,8 +44,9 @@ FULL_LENGTHS_S = (60.0, 600.0, 3600.0, 36000.0)
 """Rover time of the scaling rows, s: 1 min, 10 min, 1 h, 10 h."""
 QUICK_LENGTHS_S = (60.0, 600.0, 3600.0)
 """``--quick``: up to one hour."""
-CHUNK_SAMPLES = 30_000
-"""Time steps per chunk the pipeline reads (5 minutes at 100 Hz)."""
+CHUNK_SAMPLES = 12_000
+"""Time steps per chunk the pipeline reads (2 minutes at 100 Hz: the chunk's working arrays,
+~10 MiB for six motors, stay below a 10-minute file; longer chunks gain no speed)."""
 
 _WRITE_CHUNK = 360_000  # time steps generated and written at once (one hour)
 _RATE_HZ = 100.0
@@ -51,13 +54,7 @@ _RATE_HZ = 100.0
 
 def _dataset(group: h5py.Group, name: str, n: int, dtype: Any, units: str) -> h5py.Dataset:
     ds = group.create_dataset(
-        name,
-        shape=(n,),
-        dtype=dtype,
-        compression="gzip",
-        compression_opts=4,
-        shuffle=True,
-        chunks=True,
+        name, shape=(n,), dtype=dtype, **dataset_options(DEFAULT_COMPRESSION, n)
     )
     ds.attrs["units"] = units
     return ds
@@ -170,7 +167,8 @@ def measure_scaling(*, quick: bool, progress: Callable[[str], None]) -> Section:
     worst = max((r["memory_ratio"] for r in rows), default=math.nan)
     data: dict[str, Any] = {
         "detector": "calculated (streaming cores)",
-        "input": "synthetic canonical HDF5 (gzip level 4 + shuffle, as rimless.io writes)",
+        "input": f"synthetic canonical HDF5 (compression {DEFAULT_COMPRESSION!r}, as "
+        "rimless.io writes)",
         "chunk_samples": CHUNK_SAMPLES,
         "rows": rows,
         "time_exponent": exponent,

@@ -2,10 +2,13 @@
 
 Calibration when none is given (the scale, offset and angle reference of a real rover are
 unknown, ERRATA scale check): offline, :func:`~rimless.detect.calibrate` on the recording itself
-(offline may look ahead); online, the thesis detectors calibrate on the first
-``ONLINE_CALIBRATION_S`` seconds and publish no contact before that, while "ours" adapts from
-its first samples on (:mod:`rimless.detect.ours`). A calibration that does not know this
-recording's angle references (they change at every power-up) gets them estimated the same way.
+(offline may look ahead); online, the thesis detectors calibrate each wheel after a short
+warm-up (``ThesisSettings.warmup_samples`` moving samples, 1 s at 100 Hz, and one spoke period
+turned: :data:`ONLINE_CALIBRATION_S`) and publish no contact before that, then keep adapting
+slowly (:mod:`rimless.detect.adaptive`), while "ours" adapts from its first samples on
+(:mod:`rimless.detect.ours`). A calibration that does not know this recording's angle
+references (they change at every power-up) gets them estimated the same way (offline on the
+recording, online at the warm-up; the rest of the calibration is then kept).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from rimless.detect.adaptive import OnlineCalibrator
 from rimless.detect.calibration import Calibration, WheelCalibration, calibrate
 from rimless.detect.ours import OursCore
 from rimless.detect.result import DetectionResult, DetectionTraces
@@ -27,7 +31,9 @@ from rimless.recording import MotorTrace, Recording
 __all__ = ["METHODS", "ONLINE_CALIBRATION_S", "detect", "recording_head", "stream_input"]
 
 METHODS = ("ours", "static", "calculated")
-ONLINE_CALIBRATION_S = 5.0
+ONLINE_CALIBRATION_S = 1.0
+"""The online thesis detectors' shortest warm-up at 100 Hz, s: ``ThesisSettings.warmup_samples``
+moving samples (and at least one spoke period turned) before a wheel is calibrated."""
 
 
 def stream_input(recording: Recording) -> StreamInput:
@@ -111,7 +117,6 @@ def detect(
     block = stream_input(recording)
     dt = 1.0 / recording.sample_rate_hz
     n_rows = len(recording)
-    warm = min(round(ONLINE_CALIBRATION_S * recording.sample_rate_hz), n_rows)
 
     def fit(rec: Recording) -> Calibration:
         return calibrate([rec], params=params, variant=variant).calibration
@@ -129,40 +134,64 @@ def detect(
         out = ours.process(block)
         delay = 0
     else:
-        if calibration is None:
-            calibration = fit(recording if not online else recording_head(recording, warm))
-        elif any(calibration.angle_reference(i, recording.source) is None for i in ids):
-            found = fit(recording if not online else recording_head(recording, warm))
-            calibration = replace(calibration, angle_references=found.angle_references)
-        else:
-            warm = 0
-        if calibration is not None and not online:
-            warm = 0
-        wheels = [calibration.wheels.get(i, WheelCalibration()) for i in ids]
-        refs_arr = np.array([calibration.angle_reference(i, recording.source) or 0.0 for i in ids])
-        front = ThesisFrontEnd(
-            params, ids, wheels, refs_arr, settings=settings, variant=variant, delta_s=dt
-        )
-        typical = np.median(block.velocity_rad_s, axis=0)
-        bounds = static_bounds(
-            params,
-            ids,
-            wheels,
-            typical_velocity_rad_s=typical,
-            variant=variant,
-            half_width=settings.static_half_width,
-        )
-        back = ThesisBackEnd(method, settings, bounds=bounds)
-        core = back
+        tube: tuple[np.ndarray, np.ndarray] | None = None
         if online:
-            out = back.process(*front.stream(block))
-            delay = front.delay_samples + core.delay_samples
-            if warm:
-                out.contact[:warm] = 0
-                out.probability[:warm] = 0.0
+            out, delay, tube = _thesis_online(
+                recording, block, method, params, calibration, variant, settings
+            )
         else:
-            out = back.process(*front.offline(block))
+            if calibration is None:
+                calibration = fit(recording)
+            elif any(calibration.angle_reference(i, recording.source) is None for i in ids):
+                found = fit(recording)
+                calibration = replace(calibration, angle_references=found.angle_references)
+            wheels = [calibration.wheels.get(i, WheelCalibration()) for i in ids]
+            refs_arr = np.array(
+                [calibration.angle_reference(i, recording.source) or 0.0 for i in ids]
+            )
+            front = ThesisFrontEnd(
+                params, ids, wheels, refs_arr, settings=settings, variant=variant, delta_s=dt
+            )
+            back = ThesisBackEnd(method, settings, bounds=_no_tube(len(ids)))
+            if method == "static":
+                typical = np.median(block.velocity_rad_s, axis=0)
+                lo, hi = static_bounds(
+                    params,
+                    ids,
+                    wheels,
+                    typical_velocity_rad_s=typical,
+                    variant=variant,
+                    half_width=settings.static_half_width,
+                )
+                back = ThesisBackEnd(method, settings, bounds=(lo, hi))
+                shape = (n_rows, len(ids))
+                tube = (np.broadcast_to(lo, shape), np.broadcast_to(hi, shape))
+            out = back.whole(*front.offline(block))
             delay = front.delay_samples + back.delay_samples
+        cols = {k: _columns(getattr(out, k)) for k in _TRACE_FIELDS}
+        lows = None if tube is None else _columns(tube[0])
+        highs = None if tube is None else _columns(tube[1])
+        contact = {mid: cols["contact"][j] for j, mid in enumerate(ids)}
+        prob = {mid: cols["probability"][j] for j, mid in enumerate(ids)}
+        traces = {
+            mid: DetectionTraces(
+                filtered_current_a=cols["filtered_current_a"][j],
+                free_current_a=cols["free_current_a"][j],
+                contact_current_a=cols["contact_current_a"][j],
+                static_lower_a=None if lows is None else lows[j],
+                static_upper_a=None if highs is None else highs[j],
+            )
+            for j, mid in enumerate(ids)
+        }
+        return DetectionResult(
+            method=method,
+            online=online,
+            delay_samples=delay,
+            time_s=recording.time_s,
+            contact=MappingProxyType(contact),
+            probability=MappingProxyType(prob),
+            traces=MappingProxyType(traces),
+        )
     if not online:
         out = _offline(core, out)
     contact = {mid: np.ascontiguousarray(out.contact[:, j]) for j, mid in enumerate(ids)}
@@ -184,3 +213,104 @@ def detect(
         probability=MappingProxyType(prob),
         traces=MappingProxyType(traces),
     )
+
+
+def _no_tube(motors: int) -> tuple[np.ndarray, np.ndarray]:
+    zeros = np.zeros(motors)
+    return zeros, zeros
+
+
+def _thesis_online(
+    recording: Recording,
+    block: StreamInput,
+    method: str,
+    params: Params,
+    calibration: Calibration | None,
+    variant: str,
+    settings: ThesisSettings,
+) -> tuple[StreamOutput, int, tuple[np.ndarray, np.ndarray] | None]:
+    """The streaming thesis detector over the recording: (published rows, delay, tube)."""
+    ids = recording.motor_ids
+    dt = 1.0 / recording.sample_rate_hz
+    known = calibration is not None and all(
+        calibration.angle_reference(i, recording.source) is not None for i in ids
+    )
+    calibrator: OnlineCalibrator | None = None
+    if calibration is not None:
+        wheels = [calibration.wheels.get(i, WheelCalibration()) for i in ids]
+    else:
+        wheels = [WheelCalibration() for _ in ids]
+    refs = np.zeros(len(ids))
+    if known:
+        assert calibration is not None
+        refs = np.array([calibration.angle_reference(i, recording.source) or 0.0 for i in ids])
+    else:
+        calibrator = OnlineCalibrator(
+            params,
+            ids,
+            variant=variant,
+            warmup_samples=settings.warmup_samples,
+            block_samples=settings.adapt_block_samples,
+            half_life_samples=settings.adapt_half_life_samples,
+            static_half_width=settings.static_half_width,
+            wheels=None if calibration is None else wheels,
+        )
+    front = ThesisFrontEnd(
+        params,
+        ids,
+        wheels,
+        refs,
+        settings=settings,
+        variant=variant,
+        delta_s=dt,
+        calibrator=calibrator,
+    )
+    bounds = _no_tube(len(ids))
+    if method == "static" and calibrator is None:
+        # the speed the tube is drawn at: the median so far would need a buffer; the
+        # recording's median (as offline) is what a rover configured for its drive speed knows
+        typical = np.median(block.velocity_rad_s, axis=0)
+        bounds = static_bounds(
+            params,
+            ids,
+            wheels,
+            typical_velocity_rad_s=typical,
+            variant=variant,
+            half_width=settings.static_half_width,
+        )
+    back = ThesisBackEnd(method, settings, bounds=bounds)
+    rows = front.stream(block)
+    tube: tuple[np.ndarray, np.ndarray] | None = None
+    if calibrator is not None and front.last_tube is not None:
+        lo, hi = front.last_tube
+        out = back.process(*rows, lower_a=lo, upper_a=hi)
+        # published row k is about front-end row k - back.delay_samples (first rows repeat)
+        d = back.delay_samples
+        if method == "static":
+            tube = (_delayed(lo, d), _delayed(hi, d))
+    else:
+        out = back.process(*rows)
+        if method == "static":
+            shape = (len(recording), len(ids))
+            tube = (np.broadcast_to(bounds[0], shape), np.broadcast_to(bounds[1], shape))
+    return out, front.delay_samples + back.delay_samples, tube
+
+
+def _delayed(x: np.ndarray, d: int) -> np.ndarray:
+    if d == 0 or x.shape[0] == 0:
+        return x
+    return np.concatenate([np.repeat(x[:1], d, axis=0), x[:-d]])[: x.shape[0]]
+
+
+_TRACE_FIELDS = (
+    "contact",
+    "probability",
+    "filtered_current_a",
+    "free_current_a",
+    "contact_current_a",
+)
+
+
+def _columns(x: np.ndarray) -> np.ndarray:
+    """The columns of ``(rows, motors)`` as contiguous rows of one transposed copy."""
+    return np.ascontiguousarray(np.asarray(x).T)

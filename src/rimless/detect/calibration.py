@@ -6,7 +6,10 @@ per wheel, the linear model of :mod:`rimless.detect.modelterms` to unlabelled re
 (free-spin runs, driving runs, or both):
 
 1. per recording, the angle reference ``delta`` (mod 2 pi / n) by a grid search: the ``delta``
-   whose gravity term, with ``phi = position + delta``, explains most variance (R^2);
+   whose gravity term, with ``phi = position + delta``, explains most variance (R^2). On a
+   long recording (more than ``GRID_SUBSET_SAMPLES`` moving samples) the grid is scored on
+   ``GRID_SUBSET_BLOCKS`` evenly spaced stretches of it, and the best grid point and its two
+   neighbours are then scored on every sample; shorter recordings are scored whole;
 2. the contact state ``z`` by alternation (three rounds): samples where the fitted contact
    current, averaged over +-10 samples, is closer than the fitted free current (the
    Calculated-Detection rule, eq. 3.32-3.33, on the calibrating fit) count as contact;
@@ -33,7 +36,7 @@ import numpy as np
 import tomli_w
 
 from rimless._typing import BoolArray, FloatArray
-from rimless.detect.modelterms import friction_terms, model_terms
+from rimless.detect.modelterms import friction_terms, model_terms, model_terms_columns
 from rimless.errors import OutputExistsError, ParameterError, RimlessError
 from rimless.params import Params
 from rimless.recording import Recording
@@ -41,17 +44,29 @@ from rimless.signal import savgol_acceleration
 
 __all__ = [
     "ANGLE_GRID_POINTS",
+    "GRID_SUBSET_BLOCKS",
+    "GRID_SUBSET_SAMPLES",
     "Calibration",
     "CalibrationResult",
     "WheelCalibration",
     "calibrate",
     "calibrated_currents",
+    "calibrated_currents_columns",
+    "fit_wheel",
     "load_calibration",
     "save_calibration",
+    "wheel_from_fit",
 ]
 
 ANGLE_GRID_POINTS = 60
 """Grid of the angle-reference search over one spoke period (2 deg steps for n = 3)."""
+
+GRID_SUBSET_SAMPLES = 20_000
+"""Moving samples of one wheel above which the angle grid is scored on a subset (200 s at 100
+Hz: dozens of spoke periods at any drive speed, ~300 x faster than scoring 10 hours whole)."""
+GRID_SUBSET_BLOCKS = 20
+"""Evenly spaced contiguous stretches the subset is made of (contiguous, so that a constant
+drive speed cannot alias a stride onto a few spoke phases)."""
 
 _MOVING_RAD_S = 0.05  # samples slower than this carry no friction sign / angle information
 _EM_ROUNDS = 3
@@ -161,6 +176,42 @@ def calibrated_currents(
     return free, free + wheel.gain * gravity
 
 
+def calibrated_currents_columns(
+    params: Params,
+    motor_ids: Sequence[str],
+    wheels: Sequence[WheelCalibration],
+    *,
+    angle_rad: FloatArray,
+    velocity_rad_s: FloatArray,
+    acceleration_rad_s2: FloatArray,
+    variant: str = "physical",
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`calibrated_currents` of every motor at once: arrays of shape (samples, motors).
+
+    One model evaluation over all columns (wheel loads and calibrations broadcast along the
+    motors); column ``j`` is bit for bit ``calibrated_currents`` of ``motor_ids[j]``.
+    """
+    if len(motor_ids) != len(wheels):
+        raise ValueError(f"{len(motor_ids)} motor ids but {len(wheels)} calibrations")
+    inertia, gravity = model_terms_columns(
+        params,
+        motor_ids,
+        angle_rad=angle_rad,
+        velocity_rad_s=velocity_rad_s,
+        acceleration_rad_s2=acceleration_rad_s2,
+        variant=variant,
+    )
+    sgn, w = friction_terms(velocity_rad_s)
+    k_t = params.drive.torque_constant_nm_per_a
+    iota = params.drive.gear_ratio
+    gain = np.array([x.gain for x in wheels])
+    offset = np.array([x.offset_a for x in wheels])
+    k_c = np.array([x.gain * x.coulomb_friction_nm / k_t for x in wheels])
+    k_v = np.array([x.gain * x.viscous_friction_nm_s_per_rad * iota / k_t for x in wheels])
+    free = offset + gain * inertia + k_c * sgn + k_v * w
+    return free, free + gain * gravity
+
+
 @dataclass(slots=True)
 class _Segment:
     current: FloatArray
@@ -218,21 +269,64 @@ def _contact_state(
     return np.asarray(score > 0, dtype=bool)
 
 
+def _grid_scores(
+    params: Params, motor_id: str, seg: _Segment, deltas: FloatArray, variant: str
+) -> FloatArray:
+    """R^2 of the fit with the gravity term at each ``delta`` (-inf where its gain is <= 0)."""
+    y = seg.current
+    out = np.full(deltas.shape, -math.inf)
+    for i, delta in enumerate(deltas):
+        free, gravity = _design(params, motor_id, seg, float(delta), variant)
+        beta, resid = _fit(y, np.column_stack([free, gravity]))
+        r2 = _r2(y, resid)
+        if beta[4] > 0 and not math.isnan(r2):
+            out[i] = r2
+    return out
+
+
+def _subset(seg: _Segment) -> _Segment:
+    """``GRID_SUBSET_BLOCKS`` evenly spaced stretches, ``GRID_SUBSET_SAMPLES`` in all."""
+    size = seg.current.size
+    length = GRID_SUBSET_SAMPLES // GRID_SUBSET_BLOCKS
+    starts = np.linspace(0, size - length, GRID_SUBSET_BLOCKS).round().astype(np.int64)
+    idx = (starts[:, None] + np.arange(length)).reshape(-1)
+    return _Segment(
+        current=seg.current[idx],
+        position=seg.position[idx],
+        velocity=seg.velocity[idx],
+        acceleration=seg.acceleration[idx],
+        source=seg.source,
+    )
+
+
+def _best(scores: FloatArray, deltas: FloatArray) -> tuple[float, float]:
+    """The first maximum's (R^2, delta); (-inf, 0) if no delta gave a positive gain."""
+    if not np.any(np.isfinite(scores)):
+        return -math.inf, 0.0
+    i = int(np.argmax(scores))
+    return float(scores[i]), float(deltas[i])
+
+
 def _fit_segment(
     params: Params, motor_id: str, seg: _Segment, variant: str, n: int
 ) -> tuple[float, BoolArray]:
     """Angle reference and contact state of one wheel in one recording."""
     y = seg.current
-    best = (-math.inf, 0.0)
-    grid = np.arange(ANGLE_GRID_POINTS) * (2.0 * math.pi / n / ANGLE_GRID_POINTS)
-    for delta in grid:
-        free, gravity = _design(params, motor_id, seg, float(delta), variant)
-        beta, resid = _fit(y, np.column_stack([free, gravity]))
-        if beta[4] <= 0:
-            continue
-        r2 = _r2(y, resid)
-        if r2 > best[0]:
-            best = (r2, float(delta))
+    grid: FloatArray = np.arange(ANGLE_GRID_POINTS, dtype=np.float64) * (
+        2.0 * math.pi / n / ANGLE_GRID_POINTS
+    )
+    if y.size <= GRID_SUBSET_SAMPLES:
+        best = _best(_grid_scores(params, motor_id, seg, grid, variant), grid)
+    else:
+        coarse = _grid_scores(params, motor_id, _subset(seg), grid, variant)
+        if np.any(np.isfinite(coarse)):
+            i = int(np.argmax(coarse))
+            near: FloatArray = np.sort(
+                grid[[(i - 1) % grid.size, i, (i + 1) % grid.size]]
+            )  # grid order, so that ties resolve as in the full grid
+            best = _best(_grid_scores(params, motor_id, seg, near, variant), near)
+        else:
+            best = (-math.inf, 0.0)
     delta = best[1]
     free, gravity = _design(params, motor_id, seg, delta, variant)
     z = np.ones(y.shape, dtype=bool)
@@ -264,6 +358,65 @@ def _segments(recording: Recording, motor_id: str) -> _Segment | None:
     )
 
 
+def wheel_from_fit(
+    params: Params,
+    beta: FloatArray,
+    X: FloatArray,
+    y: FloatArray,
+    resid: FloatArray,
+    *,
+    angle_reference_rad: float,
+) -> WheelCalibration:
+    """The wheel's calibration from the fit ``y ~ X beta`` (columns: offset, Coulomb sign,
+    velocity, inertia current, contact-gated gravity current; step 3 of the module docstring).
+
+    The gain is the gravity term's coefficient if positive and the wheel touched the ground in
+    over 5 % of the samples, else the inertia term's if positive, else 1."""
+    k_t = params.drive.torque_constant_nm_per_a
+    iota = params.drive.gear_ratio
+    contact_fraction = float(np.mean(X[:, 4] != 0)) if X.shape[0] else 0.0
+    if beta[4] > 0 and contact_fraction > 0.05:
+        gain = float(beta[4])
+    elif beta[3] > 0 and np.std(X[:, 3]) > 0:
+        gain = float(beta[3])
+    else:
+        gain = 1.0
+    return WheelCalibration(
+        gain=gain,
+        offset_a=float(beta[0]),
+        coulomb_friction_nm=float(beta[1]) * k_t / gain,
+        viscous_friction_nm_s_per_rad=float(beta[2]) * k_t / (gain * iota),
+        angle_reference_rad=angle_reference_rad,
+        r_squared=_r2(y, resid),
+        residual_rms_a=float(np.sqrt(np.mean(resid**2))),
+        contact_fraction=contact_fraction,
+        n_samples=int(y.size),
+    )
+
+
+def fit_wheel(
+    params: Params,
+    motor_id: str,
+    *,
+    current_a: FloatArray,
+    position_rad: FloatArray,
+    velocity_rad_s: FloatArray,
+    acceleration_rad_s2: FloatArray,
+    variant: str = "physical",
+) -> tuple[WheelCalibration, FloatArray]:
+    """Steps 1-3 of the module docstring on one wheel's moving samples of one recording.
+
+    Returns the calibration (its ``angle_reference_rad`` is the fitted one) and the design
+    matrix of the final fit (columns as in :func:`wheel_from_fit`).
+    """
+    seg = _Segment(current_a, position_rad, velocity_rad_s, acceleration_rad_s2, "")
+    delta, z = _fit_segment(params, motor_id, seg, variant, params.geometry.spoke_count)
+    free, gravity = _design(params, motor_id, seg, delta, variant)
+    X = np.column_stack([free, gravity * z])
+    beta, resid = _fit(current_a, X)
+    return wheel_from_fit(params, beta, X, current_a, resid, angle_reference_rad=delta), X
+
+
 def calibrate(
     recordings: Sequence[Recording], *, params: Params, variant: str = "physical"
 ) -> CalibrationResult:
@@ -271,8 +424,6 @@ def calibrate(
     if not recordings:
         raise RimlessError("calibrate: no recordings")
     n = params.geometry.spoke_count
-    k_t = params.drive.torque_constant_nm_per_a
-    iota = params.drive.gear_ratio
     ids = sorted({mid for rec in recordings for mid in rec.motor_ids})
     wheels: dict[str, WheelCalibration] = {}
     refs: dict[str, dict[str, float]] = {}
@@ -298,24 +449,7 @@ def calibrate(
         y = np.concatenate(ys)
         X = np.concatenate(Xs)
         beta, resid = _fit(y, X)
-        contact_fraction = float(np.mean(X[:, 4] != 0))
-        if beta[4] > 0 and contact_fraction > 0.05:
-            gain = float(beta[4])
-        elif beta[3] > 0 and np.std(X[:, 3]) > 0:
-            gain = float(beta[3])
-        else:
-            gain = 1.0
-        wheels[mid] = WheelCalibration(
-            gain=gain,
-            offset_a=float(beta[0]),
-            coulomb_friction_nm=float(beta[1]) * k_t / gain,
-            viscous_friction_nm_s_per_rad=float(beta[2]) * k_t / (gain * iota),
-            angle_reference_rad=last_ref,
-            r_squared=_r2(y, resid),
-            residual_rms_a=float(np.sqrt(np.mean(resid**2))),
-            contact_fraction=contact_fraction,
-            n_samples=int(y.size),
-        )
+        wheels[mid] = wheel_from_fit(params, beta, X, y, resid, angle_reference_rad=last_ref)
     calibration = Calibration(
         wheels=MappingProxyType(wheels),
         variant=variant,

@@ -12,6 +12,7 @@ the model's contact-minus-free current (eq. 3.29-3.31 via :func:`rimless.model.e
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -23,8 +24,10 @@ __all__ = [
     "friction_terms",
     "gravity_shape",
     "model_terms",
+    "model_terms_columns",
     "spoke_deviation_rad",
     "wheel_load_kg",
+    "wheel_loads_kg",
 ]
 
 
@@ -34,6 +37,11 @@ def wheel_load_kg(params: Params, motor_id: str) -> float:
     if motor_id in loads:
         return float(loads[motor_id])
     return float(np.mean(list(loads.values()))) if loads else 0.0
+
+
+def wheel_loads_kg(params: Params, motor_ids: Sequence[str]) -> FloatArray:
+    """:func:`wheel_load_kg` of each motor, shape (motors,)."""
+    return np.array([wheel_load_kg(params, m) for m in motor_ids], dtype=np.float64)
 
 
 def spoke_deviation_rad(phi: ArrayLike, spoke_count: int) -> FloatArray:
@@ -68,6 +76,36 @@ def model_terms(
         velocity_rad_s=velocity_rad_s,
         acceleration_rad_s2=acceleration_rad_s2,
         wheel_load_kg=load,
+        variant=variant,
+        **(
+            {"coulomb_friction_nm": 0.0, "viscous_friction_nm_s_per_rad": 0.0}
+            if variant == "physical"
+            else {}
+        ),
+    )
+    return ec.free_a, np.asarray(ec.contact_a - ec.free_a, dtype=np.float64)
+
+
+def model_terms_columns(
+    params: Params,
+    motor_ids: Sequence[str],
+    *,
+    angle_rad: ArrayLike,
+    velocity_rad_s: ArrayLike,
+    acceleration_rad_s2: ArrayLike,
+    variant: str = "physical",
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`model_terms` of every motor at once: inputs and results (samples, motors).
+
+    One call of :func:`rimless.model.expected_currents` with the wheel loads broadcast along
+    the last axis; column ``j`` is bit for bit ``model_terms`` of ``motor_ids[j]``.
+    """
+    ec = expected_currents(
+        params,
+        angle_rad=angle_rad,
+        velocity_rad_s=velocity_rad_s,
+        acceleration_rad_s2=acceleration_rad_s2,
+        wheel_load_kg=wheel_loads_kg(params, motor_ids),
         variant=variant,
         **(
             {"coulomb_friction_nm": 0.0, "viscous_friction_nm_s_per_rad": 0.0}

@@ -19,11 +19,17 @@ class DetectionTraces:
             detectors; the momentum-observer residual plus baseline for "ours"), A.
         free_current_a: expected free-wheel current I_f (calibrated), A.
         contact_current_a: expected contact current I_c (calibrated), A.
+        static_lower_a: Static-Detection only: the tube's lower bound b_l per sample (eq.
+            4.2, thesis fig. 5.3), A; NaN where an online detector is not calibrated yet;
+            None for the other detectors.
+        static_upper_a: likewise the upper bound b_u, A.
     """
 
     filtered_current_a: FloatArray
     free_current_a: FloatArray
     contact_current_a: FloatArray
+    static_lower_a: FloatArray | None = None
+    static_upper_a: FloatArray | None = None
 
 
 @dataclass(frozen=True, slots=True)

@@ -151,12 +151,15 @@ class ShortContactFilter:
                 fired_at = cand[fired]
             else:
                 fired_at = cand
-            # last fired window at or before j - 1, for each emitted sample j
-            if fired_at.size:
-                idx = np.searchsorted(fired_at, j - 1, side="right") - 1
-                lf = np.where(idx >= 0, fired_at[np.maximum(idx, 0)], last_fired[ch])
-            else:
-                lf = np.full(j.shape, last_fired[ch])
+            # last fired window at or before j - 1, for each emitted sample j: a running
+            # maximum over the fired windows marked at their index (fired_at <= j[-1] - 1)
+            base = int(j[0]) - 1 if j.size else 0
+            earlier = fired_at[fired_at < base]
+            start = max(int(last_fired[ch]), int(earlier[-1]) if earlier.size else _NEVER)
+            marks = np.full(j.shape, _NEVER, dtype=np.int64)
+            inside = fired_at[fired_at >= base]
+            marks[inside - base] = inside
+            lf = np.maximum(np.maximum.accumulate(marks), start) if j.size else marks
             zeroed = lf >= j - c + 1
             flat_out[:, ch] = flat_orig[:, ch] & ~zeroed
             if fired_at.size:

@@ -21,17 +21,20 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
 
 from rimless._typing import BoolArray, FloatArray, UInt8Array
-from rimless.detect.calibration import WheelCalibration, calibrated_currents
-from rimless.detect.modelterms import model_terms
-from rimless.detect.shortcontact import ShortContactFilter
+from rimless.detect.calibration import WheelCalibration, calibrated_currents_columns
+from rimless.detect.modelterms import model_terms_columns
+from rimless.detect.shortcontact import ShortContactFilter, short_contact_filter
 from rimless.detect.stream import DelayLine, StreamInput, StreamOutput
 from rimless.params import Params
-from rimless.signal import StreamingSavgol, savgol_acceleration, savgol_smooth
+from rimless.signal import StreamingSavgol, savgol_delay_samples, savgol_smooth_many
+
+if TYPE_CHECKING:
+    from rimless.detect.adaptive import OnlineCalibrator
 
 __all__ = [
     "CalculatedCore",
@@ -40,6 +43,7 @@ __all__ = [
     "ThesisFrontEnd",
     "ThesisSettings",
     "static_bounds",
+    "window_sums",
 ]
 
 
@@ -53,6 +57,13 @@ class ThesisSettings:
     are unrealistic at the thesis's 2 rad/s, where a spoke takes 1 s), and the Static tube's
     half-width, ``static_half_width`` = 0.5 of the calibrated peak gravity current around
     the calibrated free current at the recording's median speed.
+
+    Online self-calibration (:class:`~rimless.detect.adaptive.OnlineCalibrator`, ours too):
+    a wheel starts deciding once it has ``warmup_samples`` = 100 moving samples (1 s at
+    100 Hz) and has turned at least one spoke period; the calibration is then refit every
+    ``adapt_block_samples`` = 50 samples by least squares whose past weighs half after
+    ``adapt_half_life_samples`` = 3000 samples (30 s at 100 Hz: about 30 spokes at the
+    thesis's 2 rad/s, slow beside a contact, fast beside a change of load or battery).
     """
 
     window: int = 51
@@ -61,6 +72,9 @@ class ThesisSettings:
     contact_threshold_samples: int = 10
     verification_samples: int = 10
     static_half_width: float = 0.5
+    warmup_samples: int = 100
+    adapt_block_samples: int = 50
+    adapt_half_life_samples: int = 3000
 
 
 def static_bounds(
@@ -73,34 +87,32 @@ def static_bounds(
     half_width: float,
 ) -> tuple[FloatArray, FloatArray]:
     """The Static-Detection tube ``(b_l, b_u)`` per motor (eq. 4.2), see :class:`ThesisSettings`."""
-    lo = np.empty(len(motor_ids))
-    hi = np.empty(len(motor_ids))
+    m = len(motor_ids)
     n = params.geometry.spoke_count
-    for i, (mid, wheel) in enumerate(zip(motor_ids, wheels, strict=True)):
-        v = float(typical_velocity_rad_s[i])
-        v = v if abs(v) > 1e-3 else 1.0
-        phi = np.array([math.pi - math.pi / n + 1e-6])  # psi just after touchdown: peak
-        free, _contact = calibrated_currents(
-            params,
-            mid,
-            wheel,
-            angle_rad=phi,
-            velocity_rad_s=np.array([v]),
-            acceleration_rad_s2=np.array([0.0]),
-            variant=variant,
-        )
-        _, grav = model_terms(
-            params,
-            mid,
-            angle_rad=phi,
-            velocity_rad_s=np.array([v]),
-            acceleration_rad_s2=np.array([0.0]),
-            variant=variant,
-        )
-        width = half_width * abs(float(grav[0])) * wheel.gain
-        lo[i] = float(free[0]) - width
-        hi[i] = float(free[0]) + width
-    return lo, hi
+    v = np.asarray(typical_velocity_rad_s, dtype=np.float64).reshape(m)
+    v = np.where(np.abs(v) > 1e-3, v, 1.0)[None, :]
+    phi = np.full((1, m), math.pi - math.pi / n + 1e-6)  # psi just after touchdown: peak
+    zero = np.zeros((1, m))
+    free, _contact = calibrated_currents_columns(
+        params,
+        motor_ids,
+        wheels,
+        angle_rad=phi,
+        velocity_rad_s=v,
+        acceleration_rad_s2=zero,
+        variant=variant,
+    )
+    _, grav = model_terms_columns(
+        params,
+        motor_ids,
+        angle_rad=phi,
+        velocity_rad_s=v,
+        acceleration_rad_s2=zero,
+        variant=variant,
+    )
+    gain = np.array([w.gain for w in wheels])
+    width = half_width * np.abs(grav[0]) * gain
+    return free[0] - width, free[0] + width
 
 
 class StaticCore:
@@ -112,14 +124,58 @@ class StaticCore:
         self.lower_a = np.asarray(lower_a, dtype=np.float64)
         self.upper_a = np.asarray(upper_a, dtype=np.float64)
 
-    def process(self, current: FloatArray, free: FloatArray, contact: FloatArray) -> UInt8Array:
-        """One decision per row."""
+    def process(
+        self,
+        current: FloatArray,
+        free: FloatArray,
+        contact: FloatArray,
+        *,
+        lower_a: FloatArray | None = None,
+        upper_a: FloatArray | None = None,
+    ) -> UInt8Array:
+        """One decision per row; ``lower_a``/``upper_a`` (per row) replace the fixed tube."""
         del free, contact
-        return ((current <= self.lower_a) | (current >= self.upper_a)).astype(np.uint8)
+        lo = self.lower_a if lower_a is None else lower_a
+        hi = self.upper_a if upper_a is None else upper_a
+        return ((current <= lo) | (current >= hi)).astype(np.uint8)
 
     def flush(self, motors: int) -> UInt8Array:
         """Nothing is held."""
         return np.zeros((0, motors), dtype=np.uint8)
+
+
+def window_sums(x: FloatArray, width: int) -> FloatArray:
+    """Sums of ``width`` consecutive rows, ``out[i] = x[i] + ... + x[i + width - 1]``.
+
+    A fixed tree of additions (partial sums over 1, 2, 4, ... rows, then the binary digits of
+    ``width``, largest first): about ``2 log2(width)`` passes instead of ``width``, and the
+    same additions for a window whatever array it sits in, so a stream cut anywhere gives the
+    same sums. Agrees with a sequential sum to rounding (a few ulp of the window's terms).
+    """
+    n = x.shape[0] - width + 1
+    if width < 1:
+        raise ValueError(f"width must be >= 1, got {width}")
+    if n <= 0:
+        return np.zeros((0, *x.shape[1:]), dtype=np.float64)
+    powers: list[FloatArray] = [np.asarray(x, dtype=np.float64)]
+    p = 1
+    while 2 * p <= width:
+        prev = powers[-1]
+        powers.append(prev[:-p] + prev[p:])
+        p *= 2
+    out: FloatArray | None = None
+    offset = 0
+    for k in range(len(powers) - 1, -1, -1):
+        size = 1 << k
+        if width & size:
+            part = powers[k][offset : offset + n]
+            out = part.copy() if out is None else out + part
+            offset += size
+    assert out is not None
+    return out
+
+
+_CORE_BLOCK_ROWS = 8192  # rows per block of the offline window sums (cache-sized)
 
 
 class CalculatedCore:
@@ -127,8 +183,9 @@ class CalculatedCore:
 
     C = 1 iff ``sum |I_r - I_f| >= sum |I_r - I_c|`` over the window (the factor 1/(2 h_t) of
     both means cancels). The stream is extended by its first and last values (nearest) at
-    the ends. Each window sum is taken over the same samples in the same order whatever the
-    chunking, so chunked and whole input give identical decisions.
+    the ends. Each window sum is the same fixed tree of additions over the same samples
+    whatever the chunking (:func:`window_sums`), so chunked and whole input give identical
+    decisions.
     """
 
     def __init__(self, horizon_samples: int) -> None:
@@ -151,8 +208,7 @@ class CalculatedCore:
         width = 2 * self.h + 1
         count = ext.shape[0] - width + 1
         if count > 0:
-            sums = sliding_window_view(ext, width, axis=0).sum(axis=-1)
-            out[m - count :] = sums >= 0.0
+            out[m - count :] = window_sums(ext, width) >= 0.0
         self._hist = ext[max(ext.shape[0] - 2 * self.h, 0) :]
         return out
 
@@ -168,8 +224,34 @@ class CalculatedCore:
         n_pending = min(self.h, hist.shape[0])
         if count <= 0:
             return np.zeros((0, motors), dtype=np.uint8)
-        sums = sliding_window_view(ext, width, axis=0).sum(axis=-1)
+        sums = window_sums(ext, width)
         return np.asarray(sums[-n_pending:] >= 0.0, dtype=np.uint8)
+
+    def whole(self, current: FloatArray, free: FloatArray, contact: FloatArray) -> UInt8Array:
+        """The decision about every row of a whole input: ``process`` + ``flush``, unshifted.
+
+        Computed in row blocks (each window's sum is the same tree of additions as in
+        ``process``), so that the temporaries stay in cache.
+        """
+        n = current.shape[0]
+        out = np.zeros(current.shape, dtype=np.uint8)
+        if n == 0:
+            return out
+        h = self.h
+        width = 2 * h + 1
+        for a in range(0, n, _CORE_BLOCK_ROWS):
+            b = min(n, a + _CORE_BLOCK_ROWS)
+            lo, hi = max(a - h, 0), min(b + h, n)
+            sl = slice(lo, hi)
+            d = np.abs(current[sl] - free[sl]) - np.abs(current[sl] - contact[sl])
+            parts = [d]
+            if a - h < 0:
+                parts.insert(0, np.repeat(d[:1], h - a, axis=0))
+            if b + h > n:
+                parts.append(np.repeat(d[-1:], b + h - n, axis=0))
+            ext = np.concatenate(parts) if len(parts) > 1 else d
+            out[a:b] = window_sums(ext, width) >= 0.0
+        return out
 
 
 class ThesisBackEnd:
@@ -193,11 +275,22 @@ class ThesisBackEnd:
         self._motors = 0
 
     def process(
-        self, current: FloatArray, free: FloatArray, contact: FloatArray, enabled: BoolArray
+        self,
+        current: FloatArray,
+        free: FloatArray,
+        contact: FloatArray,
+        enabled: BoolArray,
+        *,
+        lower_a: FloatArray | None = None,
+        upper_a: FloatArray | None = None,
     ) -> StreamOutput:
-        """Next front-end rows in, published decisions out."""
+        """Next front-end rows in, published decisions out (``lower_a``/``upper_a``: the
+        Static tube per row, if it changes, e.g. online self-calibration)."""
         self._motors = current.shape[1]
-        c = self.core.process(current, free, contact)
+        if isinstance(self.core, StaticCore):
+            c = self.core.process(current, free, contact, lower_a=lower_a, upper_a=upper_a)
+        else:
+            c = self.core.process(current, free, contact)
         c &= self._enabled.process(enabled).astype(np.uint8)
         decided = self.filter.process(c)
         tr = self._traces.process(np.stack([current, free, contact], axis=-1))
@@ -217,9 +310,44 @@ class ThesisBackEnd:
         tr = tr.reshape(-1, m, 3)[-decided.shape[0] :] if decided.shape[0] else tr.reshape(0, m, 3)
         return StreamOutput(decided, decided.astype(np.float64), tr[..., 0], tr[..., 1], tr[..., 2])
 
+    def whole(
+        self, current: FloatArray, free: FloatArray, contact: FloatArray, enabled: BoolArray
+    ) -> StreamOutput:
+        """Offline: the decision about every row of a whole input, aligned with it.
+
+        Bit for bit ``process`` then ``flush`` on a fresh back end, rows shifted back by
+        ``delay_samples``, for inputs longer than ``delay_samples`` (on shorter ones the streamed
+        rows misalign; these do not), without the delay lines' copies. Leaves this
+        object's stream state untouched.
+        """
+        if isinstance(self.core, StaticCore):
+            c = self.core.process(current, free, contact)
+        else:
+            c = self.core.whole(current, free, contact)
+        c &= np.asarray(enabled, dtype=np.uint8)
+        # the stream's filter first sees the core's delay_samples placeholder rows (0): a
+        # contact at the very start is bounded by them, so the offline form feeds them too
+        lead = self.core.delay_samples
+        c = np.concatenate([np.zeros((lead, *c.shape[1:]), dtype=np.uint8), c])
+        decided = short_contact_filter(
+            c,
+            contact_threshold_samples=self.filter.c,
+            verification_samples=self.filter.v,
+        )[lead:]
+        return StreamOutput(decided, decided.astype(np.float64), current, free, contact)
+
+
+_MODEL_BLOCK_ROWS = 8192  # rows per model evaluation: its temporaries stay in cache
+
 
 class ThesisFrontEnd:
-    """SG filter and model, online (streaming, centred: 25 samples late) or offline (whole)."""
+    """SG filter and model, online (streaming, centred: 25 samples late) or offline (whole).
+
+    Online with a ``calibrator`` (:class:`~rimless.detect.adaptive.OnlineCalibrator`), the
+    model's calibration comes from it sample by sample (self-calibration: ``wheels`` and
+    ``angle_references_rad`` are then ignored) and a wheel's rows count as enabled only once
+    it is calibrated; :attr:`last_tube` holds the Static tube of the last rows.
+    """
 
     def __init__(
         self,
@@ -231,6 +359,7 @@ class ThesisFrontEnd:
         settings: ThesisSettings,
         variant: str,
         delta_s: float,
+        calibrator: OnlineCalibrator | None = None,
     ) -> None:
         self.params = params
         self.motor_ids = tuple(motor_ids)
@@ -239,50 +368,66 @@ class ThesisFrontEnd:
         self.variant = variant
         self.settings = settings
         self.delta_s = delta_s
-        w, o = settings.window, settings.order
-        self._sg_i = StreamingSavgol(window=w, order=o, delta_s=delta_s, evaluate_at="centre")
-        self._sg_v = StreamingSavgol(window=w, order=o, delta_s=delta_s, evaluate_at="centre")
-        self._sg_a = StreamingSavgol(
-            window=w, order=o, delta_s=delta_s, evaluate_at="centre", deriv=1
-        )
-        self.delay_samples = self._sg_i.delay_samples
+        self.calibrator = calibrator
+        self.delay_samples = savgol_delay_samples(settings.window, causal=False)
+        self._sg: tuple[StreamingSavgol, StreamingSavgol, StreamingSavgol] | None = None
         self._pos = DelayLine(self.delay_samples)
         self._en = DelayLine(self.delay_samples)
+        self.last_tube: tuple[FloatArray, FloatArray] | None = None
+        """Online with a calibrator: the Static tube ``(b_l, b_u)`` of the last rows."""
+
+    def _filters(self) -> tuple[StreamingSavgol, StreamingSavgol, StreamingSavgol]:
+        # built on first use: the offline form never needs them
+        if self._sg is None:
+            w, o, d = self.settings.window, self.settings.order, self.delta_s
+            self._sg = (
+                StreamingSavgol(window=w, order=o, delta_s=d, evaluate_at="centre"),
+                StreamingSavgol(window=w, order=o, delta_s=d, evaluate_at="centre"),
+                StreamingSavgol(window=w, order=o, delta_s=d, evaluate_at="centre", deriv=1),
+            )
+        return self._sg
 
     def model(
         self, position: FloatArray, velocity: FloatArray, acceleration: FloatArray
     ) -> tuple[FloatArray, FloatArray]:
-        """Calibrated (I_f, I_c) per motor column."""
+        """Calibrated (I_f, I_c) per motor column (all motors at once, in row blocks)."""
         free = np.empty_like(velocity)
         contact = np.empty_like(velocity)
-        for j, (mid, wheel) in enumerate(zip(self.motor_ids, self.wheels, strict=True)):
-            free[:, j], contact[:, j] = calibrated_currents(
+        for a in range(0, velocity.shape[0], _MODEL_BLOCK_ROWS):
+            b = a + _MODEL_BLOCK_ROWS
+            free[a:b], contact[a:b] = calibrated_currents_columns(
                 self.params,
-                mid,
-                wheel,
-                angle_rad=position[:, j] + self.refs[j],
-                velocity_rad_s=velocity[:, j],
-                acceleration_rad_s2=acceleration[:, j],
+                self.motor_ids,
+                self.wheels,
+                angle_rad=position[a:b] + self.refs,
+                velocity_rad_s=velocity[a:b],
+                acceleration_rad_s2=acceleration[a:b],
                 variant=self.variant,
             )
         return free, contact
 
     def stream(self, block: StreamInput) -> tuple[FloatArray, FloatArray, FloatArray, BoolArray]:
         """Online: rows about the samples ``delay_samples`` back."""
-        cur = self._sg_i.process(block.current_a)
-        vel = self._sg_v.process(block.velocity_rad_s)
-        acc = self._sg_a.process(block.velocity_rad_s)
+        sg_i, sg_v, sg_a = self._filters()
+        cur = sg_i.process(block.current_a)
+        vel = sg_v.process(block.velocity_rad_s)
+        acc = sg_a.process(block.velocity_rad_s)
         pos = self._pos.process(block.position_rad)
         en = self._en.process(block.enabled)
-        free, contact = self.model(pos, vel, acc)
-        return cur, free, contact, en
+        if self.calibrator is None:
+            free, contact = self.model(pos, vel, acc)
+            return cur, free, contact, en
+        rows = self.calibrator.process(cur, pos, vel, acc, en)
+        self.last_tube = (rows.lower_a, rows.upper_a)
+        return cur, rows.free_a, rows.contact_a, en & rows.ready
 
     def offline(self, block: StreamInput) -> tuple[FloatArray, FloatArray, FloatArray, BoolArray]:
-        """Offline: centred filters over the whole recording."""
+        """Offline: centred filters over the whole recording (FFT, :func:`savgol_smooth_many`)."""
         s = self.settings
         w, o, d = s.window, s.order, self.delta_s
-        cur = savgol_smooth(block.current_a, window=w, order=o, delta_s=d)
-        vel = savgol_smooth(block.velocity_rad_s, window=w, order=o, delta_s=d)
-        acc = savgol_acceleration(block.velocity_rad_s, window=w, order=o, delta_s=d)
+        (cur,) = savgol_smooth_many(block.current_a, derivs=(0,), window=w, order=o, delta_s=d)
+        vel, acc = savgol_smooth_many(
+            block.velocity_rad_s, derivs=(0, 1), window=w, order=o, delta_s=d
+        )
         free, contact = self.model(block.position_rad, vel, acc)
         return cur, free, contact, block.enabled

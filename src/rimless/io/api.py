@@ -18,6 +18,7 @@ from rimless.io.hdf5 import (
     write_contacts_hdf5,
     write_hdf5,
 )
+from rimless.io.layout import DEFAULT_COMPRESSION
 from rimless.io.mapping import RecordingMapping, SignalSpec, load_mapping
 from rimless.io.regularize import slice_recording
 from rimless.io.rosbag import (
@@ -175,15 +176,19 @@ def write_recording(
     *,
     force: bool = False,
     format: str | None = None,
+    compression: str = DEFAULT_COMPRESSION,
 ) -> None:
     """Write a recording atomically: canonical HDF5, CSV or rosbag2 (by suffix or ``format``).
+
+    ``compression`` (HDF5 only): ``"none"`` (default, contiguous: fastest to read), ``"lzf"``
+    or ``"gzip"`` (level 4 + shuffle: smallest); see :func:`rimless.io.hdf5.dataset_options`.
 
     Raises:
         OutputExistsError: ``path`` exists and ``force`` is False.
     """
     fmt = detect_format(path, format=format)
     if fmt == "hdf5":
-        write_hdf5(path, recording, force=force)
+        write_hdf5(path, recording, force=force, compression=compression)
     elif fmt == "csv":
         write_csv(path, recording, force=force)
     else:

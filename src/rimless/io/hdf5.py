@@ -31,6 +31,8 @@ from rimless.io._common import (
 )
 from rimless.io.atomic import atomic_write
 from rimless.io.layout import (
+    COMPRESSIONS,
+    DEFAULT_COMPRESSION,
     FORMAT_NAME,
     FORMAT_VERSION,
     MOTOR_OPTIONAL,
@@ -44,6 +46,7 @@ from rimless.recording import AttrValue, MotorTrace, Recording
 __all__ = [
     "CONTACTS_FORMAT_NAME",
     "canonical_mapping",
+    "dataset_options",
     "is_canonical",
     "iter_hdf5",
     "open_hdf5",
@@ -242,7 +245,7 @@ class _H5Reader:
                 raw = raw.astype(np.int64) - np.int64(self.t0)
             else:
                 raw = raw.astype(np.float64) - float(self.t0)
-        values = raw.astype(np.float64)
+        values = np.asarray(raw, dtype=np.float64)
         if spec.unit == "index":
             assert spec.rate_hz
             return values / spec.rate_hz
@@ -256,9 +259,10 @@ class _H5Reader:
         if spec.kind in ("enabled", "contact", "ground_truth_contact", "valid"):
             return check_binary(raw, source=self.source, key=where)
         check_finite(raw, source=self.source, key=where)
-        values = (
-            raw.astype(np.float64) * col.factor if col.factor != 1.0 else raw.astype(np.float64)
-        )
+        # asarray: no copy when the file already holds float64 (the canonical layout)
+        values = np.asarray(raw, dtype=np.float64)
+        if col.factor != 1.0:
+            values = values * col.factor
         if (
             spec.kind == "contact_probability"
             and values.size
@@ -353,10 +357,31 @@ def iter_hdf5(
             yield chunk
 
 
-def _dataset(group: h5py.Group, name: str, data: np.ndarray, *, units: str) -> None:
-    kwargs: dict[str, Any] = {}
-    if data.size:
-        kwargs = {"compression": "gzip", "compression_opts": 4, "shuffle": True, "chunks": True}
+def dataset_options(compression: str, size: int) -> dict[str, Any]:
+    """``create_dataset`` keywords of a dataset of ``size`` samples with ``compression``.
+
+    ``"none"``: contiguous, uncompressed (HDF5 reads a slice straight into the numpy buffer);
+    ``"lzf"``: chunked, shuffle + LZF; ``"gzip"``: chunked, shuffle + gzip level 4 (the smallest
+    files, about 20 times slower to read). Empty datasets are never chunked.
+    """
+    if compression not in COMPRESSIONS:
+        raise RecordingError(f"compression: must be one of {', '.join(COMPRESSIONS)}")
+    if compression == "none" or size == 0:
+        return {}
+    if compression == "lzf":
+        return {"compression": "lzf", "shuffle": True, "chunks": True}
+    return {"compression": "gzip", "compression_opts": 4, "shuffle": True, "chunks": True}
+
+
+def _dataset(
+    group: h5py.Group,
+    name: str,
+    data: np.ndarray,
+    *,
+    units: str,
+    compression: str = DEFAULT_COMPRESSION,
+) -> None:
+    kwargs = dataset_options(compression, data.size)
     ds = group.create_dataset(name, data=data, **kwargs)
     ds.attrs["units"] = units
 
@@ -370,26 +395,55 @@ def _root_attrs(f: h5py.File, attrs: Mapping[str, AttrValue]) -> None:
         f.attrs[key] = value
 
 
-def write_hdf5(path: str | os.PathLike[str], recording: Recording, *, force: bool = False) -> None:
-    """Write a recording in the canonical layout, atomically."""
+def write_hdf5(
+    path: str | os.PathLike[str],
+    recording: Recording,
+    *,
+    force: bool = False,
+    compression: str = DEFAULT_COMPRESSION,
+) -> None:
+    """Write a recording in the canonical layout, atomically.
+
+    ``compression``: ``"none"`` (default: contiguous datasets, the fastest to read; noisy
+    currents and encoder positions shrink by only about a third under gzip), ``"lzf"`` or
+    ``"gzip"`` (see :func:`dataset_options`). Readers accept all three.
+    """
+    c = compression
+    dataset_options(c, 0)  # check it before creating the file
     with atomic_write(path, force=force) as tmp, h5py.File(tmp, "w") as f:
         f.attrs["format"] = FORMAT_NAME
         f.attrs["format_version"] = FORMAT_VERSION
         f.attrs["sample_rate_hz"] = float(recording.sample_rate_hz)
         _root_attrs(f, {**recording.attrs, **provenance(recording.source)})
-        _dataset(f, "time", np.asarray(recording.time_s, dtype=np.float64), units=UNITS["time"])
+        _dataset(
+            f,
+            "time",
+            np.asarray(recording.time_s, dtype=np.float64),
+            units=UNITS["time"],
+            compression=c,
+        )
         motors = f.create_group("motors")
         for motor_id in recording.motor_ids:
             trace = recording.motors[motor_id]
             g = motors.create_group(motor_id)
-            _dataset(g, "current", trace.current_a.astype(np.float64), units=UNITS["current"])
-            _dataset(g, "position", trace.position_rad.astype(np.float64), units="rad")
-            _dataset(g, "velocity", trace.velocity_rad_s.astype(np.float64), units="rad/s")
+            _dataset(
+                g,
+                "current",
+                trace.current_a.astype(np.float64),
+                units=UNITS["current"],
+                compression=c,
+            )
+            _dataset(
+                g, "position", trace.position_rad.astype(np.float64), units="rad", compression=c
+            )
+            _dataset(
+                g, "velocity", trace.velocity_rad_s.astype(np.float64), units="rad/s", compression=c
+            )
             if trace.enabled is not None:
-                _dataset(g, "enabled", trace.enabled.astype(np.uint8), units="1")
+                _dataset(g, "enabled", trace.enabled.astype(np.uint8), units="1", compression=c)
             if trace.velocity_command_rad_s is not None:
                 cmd = trace.velocity_command_rad_s.astype(np.float64)
-                _dataset(g, "velocity_command", cmd, units="rad/s")
+                _dataset(g, "velocity_command", cmd, units="rad/s", compression=c)
         for name, values, dtype in (
             ("contact", recording.contact, np.uint8),
             ("contact_probability", recording.contact_probability, np.float32),
@@ -398,9 +452,15 @@ def write_hdf5(path: str | os.PathLike[str], recording: Recording, *, force: boo
             if values:
                 g = f.require_group(name)
                 for motor_id in sorted(values):
-                    _dataset(g, motor_id, np.asarray(values[motor_id]).astype(dtype), units="1")
+                    _dataset(
+                        g,
+                        motor_id,
+                        np.asarray(values[motor_id]).astype(dtype),
+                        units="1",
+                        compression=c,
+                    )
         if recording.valid is not None:
-            _dataset(f, "valid", recording.valid.astype(np.uint8), units="1")
+            _dataset(f, "valid", recording.valid.astype(np.uint8), units="1", compression=c)
 
 
 def write_contacts_hdf5(

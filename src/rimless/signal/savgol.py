@@ -8,8 +8,11 @@ online decision made from it lags by that many samples: 25 samples = 250 ms at 1
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
-from scipy.signal import savgol_filter
+from scipy import fft as sp_fft
+from scipy.signal import savgol_coeffs, savgol_filter
 
 from rimless._typing import ArrayLike, FloatArray
 
@@ -20,6 +23,7 @@ __all__ = [
     "effective_window",
     "savgol_delay_samples",
     "savgol_smooth",
+    "savgol_smooth_many",
 ]
 
 DEFAULT_WINDOW = 51
@@ -108,3 +112,74 @@ def savgol_delay_samples(window: int, *, causal: bool) -> int:
     if window < 1:
         raise ValueError(f"window must be at least 1, got {window}")
     return 0 if causal else (window - 1) // 2
+
+
+_FFT_LENGTH = 4096  # overlap-save block length (fastest of 1024-8192 on the reference machine)
+_FFT_GROUP = 64  # blocks transformed at once (a few MiB: stays in cache)
+
+
+def savgol_smooth_many(
+    x: ArrayLike,
+    *,
+    derivs: Sequence[int],
+    window: int = DEFAULT_WINDOW,
+    order: int = DEFAULT_ORDER,
+    delta_s: float = DEFAULT_DELTA_S,
+) -> tuple[FloatArray, ...]:
+    """:func:`savgol_smooth` of ``x`` for several derivative orders at once, by FFT.
+
+    One overlap-save FFT of ``x`` serves every ``deriv`` in ``derivs`` (e.g. ``(0, 1)``: the
+    smoothed velocity and the acceleration). The ``(window - 1) // 2`` samples at each end are
+    :func:`savgol_smooth`'s exactly (the polynomial of the first or last full window); the
+    interior agrees with it to FFT rounding, about 1e-15 of the signal's magnitude per
+    derivative (``delta_s ** -deriv`` times that for a derivative). Signals shorter than two
+    windows are filtered directly. Several times faster than ``scipy.signal.savgol_filter``
+    for the thesis's window of 51.
+    """
+    for d in derivs:
+        _check(window, order, d, delta_s)
+    if window % 2 == 0:
+        raise ValueError(f"a centred window must be odd, got {window}")
+    values = np.asarray(x, dtype=np.float64)
+    if values.ndim == 0:
+        raise ValueError("x must have a time axis")
+    n = values.shape[0]
+    if n < 2 * window or window < 3:
+        return tuple(
+            savgol_smooth(values, window=window, order=order, deriv=d, delta_s=delta_s)
+            for d in derivs
+        )
+    half = (window - 1) // 2
+    nfft = max(_FFT_LENGTH, 2 * window)
+    step = nfft - window + 1  # outputs per block
+    channels = values.shape[1:]
+    lead = (-1,) + (1,) * len(channels)
+    spectra = [
+        sp_fft.rfft(
+            savgol_coeffs(window, order, deriv=d, delta=delta_s, use="dot")[::-1], nfft
+        ).reshape(lead)
+        for d in derivs
+    ]
+    outs = [np.empty_like(values) for _ in derivs]
+    blocks = -(-(n - window + 1) // step)
+    padded = np.zeros((blocks * step + window - 1, *channels))
+    padded[:n] = values
+    stride0 = padded.strides[0]
+    for g0 in range(0, blocks, _FFT_GROUP):
+        g1 = min(blocks, g0 + _FFT_GROUP)
+        seg = np.lib.stride_tricks.as_strided(
+            padded[g0 * step :],
+            shape=(g1 - g0, nfft, *channels),
+            strides=(step * stride0, *padded.strides),
+            writeable=False,
+        )
+        spectrum = sp_fft.rfft(seg, axis=1)
+        lo, hi = g0 * step + half, min(g1 * step + half, n - half)
+        for h, out in zip(spectra, outs, strict=True):
+            y = sp_fft.irfft(spectrum * h, nfft, axis=1)[:, window - 1 :]
+            out[lo:hi] = y.reshape(-1, *channels)[: hi - lo]
+    for d, out in zip(derivs, outs, strict=True):
+        kw = {"deriv": d, "delta": delta_s, "axis": 0, "mode": "interp"}
+        out[:half] = savgol_filter(values[:window], window, order, **kw)[:half]
+        out[n - half :] = savgol_filter(values[n - window :], window, order, **kw)[window - half :]
+    return tuple(outs)
