@@ -312,5 +312,6 @@ _TRACE_FIELDS = (
 
 
 def _columns(x: np.ndarray) -> np.ndarray:
-    """The columns of ``(rows, motors)`` as contiguous rows of one transposed copy."""
-    return np.ascontiguousarray(np.asarray(x).T)
+    """The columns of ``(rows, motors)``, one per motor, as strided views (no copy: a
+    transposing copy of every trace costs more than the whole detector)."""
+    return np.asarray(x).T

@@ -38,8 +38,9 @@ def _periods(phi: ArrayLike, spoke_count: int, *, shift: float) -> FloatArray:
     rounding error away, on the wrong side of the jump.
     """
     u = np.asarray(phi, dtype=np.float64) / (2.0 * np.pi / spoke_count) - shift
-    m = np.mod(u, 1.0)
-    return np.asarray(np.where(m >= 1.0, m - 1.0, m), dtype=np.float64)  # mod can round to 1
+    m = np.asarray(u - np.floor(u))  # u mod 1, cheaper than np.mod (the divisor is 1)
+    m[m >= 1.0] -= 1.0  # u - floor(u) can round to 1 for tiny negative u
+    return m
 
 
 def _spoke_count(n: int) -> int:
