@@ -36,17 +36,24 @@ class Compliance:
         spoke_travel_m: the slide joint's range either side of rest, m (a hard stop far beyond
             any static deflection).
         foot_timeconst_s: MuJoCo contact ``solref`` time constant of the TPU foot, s (>= 2
-            timesteps). With damping ratio 1 the foot sinks about a millimetre under load.
+            timesteps). 15 ms: with damping ratio 1 a foot sinks about half a millimetre under
+            20 N, a millimetre under the static wheel load.
         foot_dampratio: MuJoCo contact ``solref`` damping ratio (1: critically damped).
         foot_friction: sliding friction coefficient foot-ground (TPU on rock/concrete ~ 0.8-1).
+
+    The foot-ground contact is an explicit MuJoCo ``<pair>`` with exactly these figures. (Up
+    to the performance rework the feet and the ground collided as geoms with their own
+    figures, which MuJoCo mixes, with the ground's defaults: the effective contact was friction
+    1.0 and a 15 ms time constant, not the 0.9 and 10 ms then documented; the defaults are now
+    the figures that were actually simulated.)
     """
 
     spoke_static_deflection_m: float = 0.003
     spoke_damping_ratio: float = 0.6
     spoke_travel_m: float = 0.02
-    foot_timeconst_s: float = 0.01
+    foot_timeconst_s: float = 0.015
     foot_dampratio: float = 1.0
-    foot_friction: float = 0.9
+    foot_friction: float = 1.0
 
     def __post_init__(self) -> None:
         _check_positive(
@@ -73,7 +80,13 @@ class DriveTuning:
         acceleration_limit_rad_s2: the velocity profile's acceleration limit at the wheel,
             rad/s^2 (a command from 0 to 2 rad/s takes 0.5 s).
         trip_delay_s: the over-current protection trips when the winding current stays above
-            ``params.drive.overcurrent_trip_a`` for this long, s.
+            ``params.drive.overcurrent_trip_a`` for this long, s, with the wheel stuck.
+        stuck_speed_rad_s: the protection counts only while the wheel turns slower than this,
+            rad/s: it is a stuck-motor protection (a current command above a level "without
+            the result of a significant motor speed", Elmo SimplIQ command reference, CL[2] and
+            CL[3]), which is what tripped the blocked wheels of appendix A case 2. A loaded
+            wheel that still turns is current-limited, not switched off. 0.1 rad/s: a
+            twentieth of the 2 rad/s walking speed, far above a blocked wheel's creep.
         hold_stiffness_nm_per_rad: stiffness of a disabled drive's gearbox holding the wheel,
             N m/rad (an unpowered drive does not back-drive).
     """
@@ -83,6 +96,7 @@ class DriveTuning:
     integral_time_s: float = 0.5
     acceleration_limit_rad_s2: float = 4.0
     trip_delay_s: float = 0.2
+    stuck_speed_rad_s: float = 0.1
     hold_stiffness_nm_per_rad: float = 2000.0
 
     def __post_init__(self) -> None:
@@ -93,6 +107,7 @@ class DriveTuning:
             integral_time_s=self.integral_time_s,
             acceleration_limit_rad_s2=self.acceleration_limit_rad_s2,
             trip_delay_s=self.trip_delay_s,
+            stuck_speed_rad_s=self.stuck_speed_rad_s,
             hold_stiffness_nm_per_rad=self.hold_stiffness_nm_per_rad,
         )
 

@@ -7,7 +7,7 @@ its affine bias (velocity feedback implicit, so stable at any gain), and the hin
 force range is the current limit. The control step (vectorised numpy over all drives) does the
 rest: the acceleration-limited velocity profile, the integral action, enable and disable, the
 current limit in the direction of power flow, the winding current averaged over the period,
-and the over-current protection.
+and the stuck-motor (over-current) protection.
 
 Winding current (the model's physical variant, ``rimless.model.expected_currents``): with the
 torque ``tau`` the drive puts on the hinge (armature included), the gearbox carries
@@ -148,7 +148,17 @@ def run_scene(
             for k in range(n_feet)
         ]
     )
-    sensor_idx = (sensor_adr[:, None] + np.arange(3)[None, :]).reshape(nw, n_feet, 3)
+    sensor_idx = (sensor_adr[:, None] + np.arange(3)[None, :]).ravel()
+    # the MJCF declares the actuators per kind and only the load sensors (mjcf.build_mjcf):
+    # the control step reads and writes them as contiguous slices, no gathers
+    run = np.arange(nw)
+    if not (
+        np.array_equal(a_pos, a_pos[0] + run)
+        and np.array_equal(a_ff, a_ff[0] + run)
+        and np.array_equal(act_adr, act_adr[0] + run)
+        and np.array_equal(sensor_idx, np.arange(model.nsensordata))
+    ):
+        raise RuntimeError("rimless.sim: MJCF actuator/sensor layout is not the one expected")
 
     # drive chain figures
     d = params.drive
@@ -173,6 +183,7 @@ def run_scene(
     nsub = integration.substeps
     a_max = tuning.acceleration_limit_rad_s2 * dt
     n_trip = max(1, round(tuning.trip_delay_s / dt))
+    stuck_speed = tuning.stuck_speed_rad_s
 
     # initial state: wheels at their angles, drives off (gearbox holding)
     data.qpos[qadr] = initial_angle_rad
@@ -182,19 +193,28 @@ def run_scene(
     gain = model.actuator_gainprm
     bias = model.actuator_biasprm
     frc = model.jnt_actfrcrange
+    free_range = np.array([-big, big])
 
     def set_mode(on: BoolArray) -> None:
         gain[a_pos, 0] = np.where(on, kp, k_hold)
         bias[a_pos, 1] = -gain[a_pos, 0]
         bias[a_pos, 2] = np.where(on, -kv, -d_hold)
 
+    # the load sensors are only read at the end of a control period: MuJoCo evaluates them in
+    # the last physics step of each period only (they do not act on the physics)
+    opt = model.opt
+    flags_on = int(opt.disableflags)
+    flags_off = flags_on | int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+    step = mujoco.mj_step
+
     off = np.zeros(nw, dtype=bool)
     set_mode(off)
-    frc[hinges, 0] = -big
-    frc[hinges, 1] = big
+    frc[hinges] = free_range
     data.ctrl[:] = 0.0
+    opt.disableflags = flags_off
     for _ in range(max(0, round(settle_s / dt))):
-        mujoco.mj_step(model, data, nstep=nsub)
+        step(model, data, nstep=nsub)
+    opt.disableflags = flags_on
     data.act[act_adr] = data.qpos[qadr]
 
     n = schedule.enable.shape[0]
@@ -202,127 +222,169 @@ def run_scene(
     out_w = np.zeros((n + 1, nw))
     out_act = np.zeros((n + 1, nw))
     out_ff = np.zeros((n, nw))
-    out_lo = np.zeros((n, nw))
-    out_hi = np.zeros((n, nw))
+    out_range = np.zeros((n, 2 * nw))  # [:, :nw] lower, [:, nw:] upper torque limit
     out_cmd = np.zeros((n, nw))
     out_en = np.zeros((n, nw), dtype=bool)
     out_trip = np.zeros((n, nw), dtype=bool)
-    out_load_raw = np.zeros((n, nw * n_feet * 3))
-    sensor_idx_flat = sensor_idx.ravel()
+    out_load_raw = np.zeros((n, model.nsensordata))
 
-    w_cmd = np.zeros(nw)
     u_int = np.zeros(nw)
     tripped = np.zeros(nw, dtype=bool)
     over = np.zeros(nw, dtype=np.int64)
     enabled = off.copy()
+    all_on = False
+    any_on = False
+    over_any = False
     en_f = np.zeros(nw)  # enabled as 0.0 / 1.0
     targets = schedule.velocity_target_rad_s
-    enable_cmd = schedule.enable
+    enable_cmd = schedule.enable.tolist()
+    en_prev: object = None
+    trip_new = False
     i_lim = d.current_limit_a
-    # the over-current protection sees the instantaneous winding current; |I| > I_trip when
-    # |tau| exceeds these wheel-side torques (motoring, back-driven), friction aside
     i_trip = d.overcurrent_trip_a
+    # |I| <= |tau| / (eta N k_t) for any s: below this torque no drive can be over the limit
+    tau_safe = 0.999 * i_trip * N * k_t / (mean_f + half_f)
     v_over_r = d.supply_voltage_v / d.terminal_resistance_ohm
     kw_over_r = k_t * N / d.terminal_resistance_ohm
     t0 = data.time
     qpos = data.qpos
     qvel = data.qvel
-    act = data.act
-    ctrl = data.ctrl
+    act = data.act[act_adr[0] : act_adr[0] + nw]
+    # the velocity command is the position actuator's control itself (MuJoCo never writes it)
+    w_cmd = data.ctrl[a_pos[0] : a_pos[0] + nw]
+    ff = data.ctrl[a_ff[0] : a_ff[0] + nw]
     qfrc = data.qfrc_actuator
     sens = data.sensordata
     out_q[0] = qpos[qadr]
     out_w[0] = qvel[dadr]
-    out_act[0] = act[act_adr]
+    out_act[0] = act
+    # the hinges' actuator force ranges, as one flat index: [lower limits, upper limits]
+    frc_flat = frc.reshape(-1)
+    if not np.shares_memory(frc_flat, frc):
+        raise RuntimeError("rimless.sim: jnt_actfrcrange is not contiguous")
+    frc_idx = np.concatenate([2 * hinges, 2 * hinges + 1])
+    free_flat = np.concatenate([np.full(nw, -big), np.full(nw, big)])
+    lim = np.zeros(2 * nw)  # [lower, upper] torque limit at the wheel, N m
+    lo = lim[:nw]
+    hi = lim[nw:]
     s = np.zeros(nw)
     tmp = np.zeros(nw)
-    i_hi = np.zeros(nw)
-    i_lo = np.zeros(nw)
-    hi = np.zeros(nw)
-    lo = np.zeros(nw)
-    step = mujoco.mj_step
+    den = np.zeros(nw)
+
+    # constants as arrays: numpy's ufuncs take same-shape operands fastest (no broadcasting,
+    # no Python float conversion per call)
+    def full(value: float, size: int = nw) -> FloatArray:
+        return np.full(size, value)
+
+    c_amax, c_mamax, c_iws = full(a_max), full(-a_max), full(1.0 / w_s)
+    c_kw, c_vr, c_ilim, c_milim = full(-kw_over_r), full(v_over_r), full(i_lim), full(-i_lim)
+    c_tauc, c_visc, c_n = full(tau_c), full(visc * N), full(N)
+    c_half, c_mean, c_floor, c_mfloor = full(half_f), full(mean_f), full(0.05), full(-0.05)
+    c_kidt, c_kv, c_nkt2 = full(ki * dt), full(kv), full(N * k_t, 2 * nw)
+    subtract, add, multiply, divide = np.subtract, np.add, np.multiply, np.divide
+    minimum, maximum = np.minimum, np.maximum
     for k in range(n):
         q0 = out_q[k]
         w0 = out_w[k]
-        now = enable_cmd[k] & ~tripped
-        if (now != enabled).any():
+        act0 = out_act[k]
+        en_k = enable_cmd[k]
+        if en_k != en_prev or trip_new:
+            en_prev = en_k
+            trip_new = False
+            now = ~tripped if en_k else np.zeros(nw, dtype=bool)
             changed = now != enabled
-            set_mode(now)
-            act[act_adr] = np.where(changed, q0, act[act_adr])
-            u_int[now & changed] = 0.0
-            w_cmd[~now] = 0.0
-            enabled = now
-            en_f[:] = now
-            frc[hinges, 0] = np.where(enabled, lo, -big)
-            frc[hinges, 1] = np.where(enabled, hi, big)
-        act0 = act[act_adr]
+            if changed.any():
+                set_mode(now)
+                act[:] = np.where(changed, q0, act)
+                act0 = act.copy()
+                u_int[now & changed] = 0.0
+                w_cmd[~now] = 0.0
+                enabled = now
+                en_f[:] = now
+                all_on = bool(enabled.all())
+                any_on = bool(enabled.any())
+                out_en[k:] = enabled
+                if not any_on:
+                    frc_flat[frc_idx] = free_flat
         # acceleration-limited velocity profile
-        np.subtract(targets[k], w_cmd, out=tmp)
-        np.clip(tmp, -a_max, a_max, out=tmp)
-        w_cmd += tmp
-        w_cmd *= en_f
-        # current limit (and supply voltage) as a torque range at the wheel
-        np.multiply(w0, 1.0 / w_s, out=s)
-        np.tanh(s, out=s)
-        np.multiply(w0, -kw_over_r, out=tmp)
-        np.add(tmp, v_over_r, out=i_hi)
-        np.minimum(i_hi, i_lim, out=i_hi)
-        np.subtract(tmp, v_over_r, out=i_lo)
-        np.maximum(i_lo, -i_lim, out=i_lo)
-        np.multiply(s, tau_c, out=tmp)
-        if visc:
-            tmp += visc * N * w0
-        # hi = N (k_t i_hi - fric) / (mean + half s), lo likewise with (mean - half s)
-        np.multiply(i_hi, N * k_t, out=hi)
-        hi -= N * tmp
-        np.multiply(i_lo, N * k_t, out=lo)
-        lo -= N * tmp
-        np.multiply(s, half_f, out=tmp)
-        hi /= mean_f + tmp
-        lo /= mean_f - tmp
-        np.maximum(hi, 0.05, out=hi)
-        np.minimum(lo, -0.05, out=lo)
-        if enabled.all():
-            frc[hinges, 0] = lo
-            frc[hinges, 1] = hi
-            ctrl[a_pos] = w_cmd
-        elif enabled.any():
-            frc[hinges, 0] = np.where(enabled, lo, -big)
-            frc[hinges, 1] = np.where(enabled, hi, big)
-            ctrl[a_pos] = w_cmd
-        else:
-            ctrl[a_pos] = 0.0
-        # integral action on the position error, clamped to the torque range (anti-windup)
-        np.subtract(act0, q0, out=tmp)
-        tmp *= ki * dt
-        u_int += tmp
-        np.clip(u_int, lo, hi, out=u_int)
-        u_int *= en_f
-        np.multiply(w_cmd, kv, out=tmp)
-        tmp += u_int
-        tmp *= en_f
-        ctrl[a_ff] = tmp
-        out_ff[k] = tmp
-        out_lo[k] = lo
-        out_hi[k] = hi
-        step(model, data, nstep=nsub)
-        out_q[k + 1] = qpos[qadr]
-        out_w[k + 1] = qvel[dadr]
-        out_act[k + 1] = act[act_adr]
+        subtract(targets[k], w_cmd, out=tmp)
+        maximum(tmp, c_mamax, out=tmp)
+        minimum(tmp, c_amax, out=tmp)
+        add(w_cmd, tmp, out=w_cmd)
+        if not all_on:
+            multiply(w_cmd, en_f, out=w_cmd)
         out_cmd[k] = w_cmd
-        out_en[k] = enabled
-        out_load_raw[k] = sens[sensor_idx_flat]
-        if enabled.any():
-            # over-current protection on the instantaneous current (friction aside)
-            tau_now = qfrc[dadr]
-            i_now = (mean_f * np.abs(tau_now) + half_f * s * tau_now) / (N * k_t)
-            over = np.where(enabled & (i_now > i_trip), over + 1, 0)
-            if (over >= n_trip).any():
-                tripped = tripped | (over >= n_trip)
-        out_trip[k] = tripped
+        # current limit (and supply voltage) as a torque range at the wheel:
+        # N (k_t i - fric) / (mean +- half s), i within the current limit and the supply line
+        multiply(w0, c_iws, out=s)
+        np.tanh(s, out=s)
+        multiply(w0, c_kw, out=tmp)
+        add(tmp, c_vr, out=hi)
+        minimum(hi, c_ilim, out=hi)
+        subtract(tmp, c_vr, out=lo)
+        maximum(lo, c_milim, out=lo)
+        multiply(s, c_tauc, out=tmp)
+        if visc:
+            tmp += c_visc * w0
+        multiply(tmp, c_n, out=tmp)
+        multiply(lim, c_nkt2, out=lim)
+        subtract(hi, tmp, out=hi)
+        subtract(lo, tmp, out=lo)
+        multiply(s, c_half, out=tmp)
+        add(c_mean, tmp, out=den)
+        divide(hi, den, out=hi)
+        subtract(c_mean, tmp, out=den)
+        divide(lo, den, out=lo)
+        maximum(hi, c_floor, out=hi)
+        minimum(lo, c_mfloor, out=lo)
+        if all_on:
+            frc_flat[frc_idx] = lim
+        elif any_on:
+            frc_flat[frc_idx] = np.where(np.concatenate([enabled, enabled]), lim, free_flat)
+        out_range[k] = lim
+        # integral action on the position error, clamped to the torque range (anti-windup)
+        subtract(act0, q0, out=tmp)
+        multiply(tmp, c_kidt, out=tmp)
+        add(u_int, tmp, out=u_int)
+        maximum(u_int, lo, out=u_int)
+        minimum(u_int, hi, out=u_int)
+        multiply(w_cmd, c_kv, out=ff)
+        if not all_on:
+            multiply(u_int, en_f, out=u_int)
+            add(ff, u_int, out=ff)
+            multiply(ff, en_f, out=ff)
+        else:
+            add(ff, u_int, out=ff)
+        out_ff[k] = ff
+        if nsub > 1:
+            opt.disableflags = flags_off
+            step(model, data, nstep=nsub - 1)
+            opt.disableflags = flags_on
+        step(model, data)
+        qpos.take(qadr, out=out_q[k + 1])
+        qvel.take(dadr, out=out_w[k + 1])
+        out_act[k + 1] = act
+        out_load_raw[k] = sens
+        if any_on:
+            # stuck-motor protection: instantaneous current (friction aside) over the level
+            # while the wheel does not turn (config.DriveTuning.stuck_speed_rad_s)
+            tau_list = qfrc[dadr].tolist()  # Python's max/min beat numpy's on six numbers
+            if over_any or max(tau_list) >= tau_safe or -min(tau_list) >= tau_safe:
+                tau = qfrc[dadr]
+                i_now = (mean_f * np.abs(tau) + half_f * s * tau) / (N * k_t)
+                stuck = np.abs(out_w[k + 1]) < stuck_speed
+                over = np.where(enabled & stuck & (i_now > i_trip), over + 1, 0)
+                over_any = bool(over.any())
+                hit = over >= n_trip
+                if hit.any():
+                    tripped = tripped | hit
+                    out_trip[k:] = tripped
+                    trip_new = True
         if frame_callback is not None:
             frame_callback(model, data, data.time - t0)  # type: ignore[operator]
 
+    out_lo = out_range[:, :nw]
+    out_hi = out_range[:, nw:]
     # winding current averaged over each control period (module docstring)
     q0 = out_q[:-1]
     q1 = out_q[1:]

@@ -1,9 +1,9 @@
 """MJCF (MuJoCo XML) of a rimless wheel on a test rig, or of the whole rover, from ``Params``.
 
-The wheel (any spoke count ``n``): a hub on a hinge about the body's y axis (positive rotation
-drives forward, +x), and per spoke a child body on a radial slide joint (spoke compliance) that
-carries the spoke and its foot, a cylinder of the foot radius across the wheel width (the
-semicircular foot of thesis fig. 3.4). The hinge angle is the model's ``phi``
+The wheel (any spoke count ``n``): a hub body on an x and a z slide joint (the spoke and foot
+compliance, lumped at the hub) and a hinge about the body's y axis (positive rotation drives
+forward, +x); per spoke a visual rod and a foot, a sphere of the foot radius (in the wheel plane
+the semicircular foot of thesis fig. 3.4). The hinge angle is the model's ``phi``
 (docs/architecture.md): spoke ``k`` points along ``(sin(phi + k 2pi/n), 0, cos(phi + k 2pi/n))``,
 so ``phi = 0`` has the reference foot straight up. Rotor and gearbox inertia are the hinge's
 ``armature``, ``N^2 (J_M + J_GB)`` (ERRATA 4, 5). The wheel's own inertia is set to the
@@ -13,7 +13,11 @@ Per wheel two actuators act on the hinge: ``pos_<id>`` integrates the velocity c
 position reference (``dyntype="integrator"``) and applies the position and velocity feedback
 of the drive's cascade; ``ff_<id>`` takes the feed-forward and integral torque that the control
 step computes. The hinge's ``actuatorfrcrange`` (set every control step) is the current limit
-seen at the wheel.
+seen at the wheel. All ``pos_*`` actuators come first, then all ``ff_*``, and the only sensors
+are the per-foot load sensors, so the engine reads and writes them as contiguous slices.
+
+Contacts: only explicit foot-ground ``<pair>`` elements (every geom has ``contype`` and
+``conaffinity`` 0), with the :class:`~rimless.sim.config.Compliance` friction and ``solref``.
 """
 
 from __future__ import annotations
@@ -30,8 +34,11 @@ from rimless.sim.config import Compliance
 
 __all__ = ["Crevice", "Heightfield", "SceneSpec", "build_mjcf", "spoke_stiffness_n_per_m"]
 
-_GROUND_CLASS = 'contype="1" conaffinity="2"'
-_FOOT_CLASS = 'contype="2" conaffinity="1"'
+# No geom collides dynamically: every contact the scene can have is an explicit foot-ground
+# ``<pair>`` (build_mjcf), so MuJoCo skips the broad phase and never tests feet against feet,
+# spokes or bodies. The pair carries the foot's contact parameters.
+_GROUND_CLASS = 'contype="0" conaffinity="0"'
+_FOOT_CLASS = 'contype="0" conaffinity="0"'
 _VISUAL = 'contype="0" conaffinity="0"'
 
 
@@ -126,8 +133,6 @@ def _wheel_xml(
     stiffness = spoke_stiffness_n_per_m(params, compliance)
     load = params.rover.wheel_load_kg.get(wheel_id, max(params.rover.wheel_load_kg.values()))
     damping = 2.0 * compliance.spoke_damping_ratio * math.sqrt(stiffness * load)
-    solref = _vec(compliance.foot_timeconst_s, compliance.foot_dampratio)
-    friction = _vec(compliance.foot_friction, 0.005, 0.0001)
     travel = _vec(-compliance.spoke_travel_m, compliance.spoke_travel_m)
     spring = f'stiffness="{_f(stiffness)}" damping="{_f(damping)}" limited="true" range="{travel}"'
     blocked_attr = ' limited="true" range="-0.02 0.02"' if blocked else ""
@@ -153,8 +158,7 @@ def _wheel_xml(
             f'  <geom type="capsule" fromto="{_vec(*rod_from, *rod_to)}" size="0.008"'
             f' rgba="0.9 0.9 0.85 1" {_VISUAL}/>',
             f'  <geom name="foot_{wheel_id}_{k}" type="sphere" pos="{_vec(*foot)}"'
-            f' size="{_f(r)}" rgba="{colour}" {_FOOT_CLASS}'
-            f' solref="{solref}" friction="{friction}" condim="3"/>',
+            f' size="{_f(r)}" rgba="{colour}" {_FOOT_CLASS}/>',
         ]
     lines.append("</body>")
     return "\n".join(lines)
@@ -278,38 +282,56 @@ def build_mjcf(
     """The MJCF text of a scene (the heightfield's data is set after compiling)."""
     asset, ground = _ground_xml(spec)
     walls = ""
+    grounds = ["ground"]
     if spec.crevice is not None:
         cv = spec.crevice
         t = 0.05
-        for side in (-1.0, 1.0):
+        for i, side in enumerate((-1.0, 1.0)):
             x = side * (cv.half_width_m + t)
             walls += (
-                f'<geom type="box" size="{_vec(t, 0.2, cv.height_m / 2)}"'
+                f'<geom name="wall_{i}" type="box" size="{_vec(t, 0.2, cv.height_m / 2)}"'
                 f' pos="{_vec(x, 0.0, cv.height_m / 2)}" rgba="0.5 0.4 0.35 1"'
                 f" {_GROUND_CLASS}/>\n"
             )
+            grounds.append(f"wall_{i}")
+    # the foot contact (TPU on rock): sliding friction only (condim 3), soft (solref)
+    contact = (
+        f'condim="3" friction="{_vec(compliance.foot_friction, compliance.foot_friction)}'
+        f' 0.005 0.0001 0.0001"'
+        f' solref="{_vec(compliance.foot_timeconst_s, compliance.foot_dampratio)}"'
+    )
+    pairs = [
+        f'<pair geom1="foot_{wheel_id}_{k}" geom2="{g}" {contact}/>'
+        for wheel_id in spec.wheel_ids
+        for k in range(params.geometry.spoke_count)
+        for g in grounds
+    ]
     body = (
         _rover_body_xml(params, spec, compliance)
         if spec.rover
         else _rig_xml(params, spec, compliance)
     )
     sensors = []
-    actuators = []
     for wheel_id in spec.wheel_ids:
         for k in range(params.geometry.spoke_count):
             sensors.append(
                 f'<contact name="load_{wheel_id}_{k}" geom1="foot_{wheel_id}_{k}"'
                 ' data="force" reduce="netforce"/>'
             )
-        actuators += [
-            f'<general name="pos_{wheel_id}" joint="hinge_{wheel_id}" dyntype="integrator"'
-            ' gaintype="fixed" biastype="affine" gainprm="1" biasprm="0 -1 -1"/>',
-            f'<motor name="ff_{wheel_id}" joint="hinge_{wheel_id}" gear="1"/>',
-        ]
+    # all position actuators first, then all feed-forward ones: ``ctrl`` and ``act`` are then
+    # contiguous per kind, so the control step writes them as slices
+    actuators = [
+        f'<general name="pos_{wheel_id}" joint="hinge_{wheel_id}" dyntype="integrator"'
+        ' gaintype="fixed" biastype="affine" gainprm="1" biasprm="0 -1 -1"/>'
+        for wheel_id in spec.wheel_ids
+    ] + [
+        f'<motor name="ff_{wheel_id}" joint="hinge_{wheel_id}" gear="1"/>'
+        for wheel_id in spec.wheel_ids
+    ]
     g = params.rover.gravity_m_s2
     return f"""<mujoco model="rimless">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{_f(timestep_s)}" integrator="implicitfast" solver="CG" jacobian="dense"
+  <option timestep="{_f(timestep_s)}" integrator="implicitfast" solver="Newton" jacobian="dense"
           gravity="0 0 {_f(-g)}" cone="pyramidal" iterations="30" ls_iterations="10">
     <flag energy="disable"/>
   </option>
@@ -326,6 +348,9 @@ def build_mjcf(
     {walls}
     {body}
   </worldbody>
+  <contact>
+    {chr(10).join(pairs)}
+  </contact>
   <actuator>
     {chr(10).join(actuators)}
   </actuator>

@@ -14,7 +14,7 @@ def rough_terrain(
     seed: int,
     *,
     half_size_m: float = 15.0,
-    cell_m: float = 0.05,
+    cell_m: float = 0.1,
     rms_height_m: float = 0.012,
     correlation_length_m: float = 0.4,
     flat_radius_m: float = 0.8,
