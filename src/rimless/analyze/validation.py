@@ -147,9 +147,14 @@ def model_validation(
         angle_references={source: {wheel: 0.0}},
     )
     detections: dict[str, FloatArray] = {}
+    tube: tuple[float, float] | None = None
     for method in ("static", "calculated"):
         res = detect(rec, method=method, params=p, calibration=cal, variant=variant)
         detections[method] = np.asarray(res.contact[wheel], dtype=np.float64)
+        lower, upper = res.traces[wheel].static_lower_a, res.traces[wheel].static_upper_a
+        if lower is not None and upper is not None:
+            # offline the tube is one pair of bounds per wheel (fig. 3.7, 5.3)
+            tube = (float(np.nanmedian(lower)), float(np.nanmedian(upper)))
     return ModelValidationView(
         variant=variant,
         constant_time_s=t,
@@ -172,4 +177,5 @@ def model_validation(
         random_free_current_a=ec.free_a,
         random_contact_current_a=ec.contact_a,
         random_detections=detections,
+        static_bounds_a=tube,
     )
