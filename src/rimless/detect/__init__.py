@@ -16,6 +16,7 @@ from rimless.detect.calibration import (
 )
 from rimless.detect.modelterms import gravity_shape, spoke_deviation_rad
 from rimless.detect.ours import OursCore
+from rimless.detect.phasemap import PhaseMap, classify_template
 from rimless.detect.result import DetectionResult, DetectionTraces
 from rimless.detect.shortcontact import ShortContactFilter, short_contact_filter
 from rimless.detect.stream import DelayLine, StreamingDetector, StreamInput, StreamOutput
@@ -37,6 +38,7 @@ __all__ = [
     "DetectionResult",
     "DetectionTraces",
     "OursCore",
+    "PhaseMap",
     "ShortContactFilter",
     "StaticCore",
     "StreamInput",
@@ -48,6 +50,7 @@ __all__ = [
     "WheelCalibration",
     "calibrate",
     "calibrated_currents",
+    "classify_template",
     "detect",
     "gravity_shape",
     "load_calibration",

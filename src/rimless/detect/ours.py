@@ -19,7 +19,8 @@ The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
   above, for longer than ``CROSSING_MARGIN`` times the angle the contact curve needs to cross
   it (the foot upright: the state is kept while the two hypotheses coincide);
 - thresholds scale-free: ``th = max(K_SIGMA sigma_y, BAND_FRACTION A)`` with ``sigma`` the noise
-  (median of ``|dI|`` times 1.4826/sqrt 2, a robust standard deviation, tracked online) and
+  (median of ``|dI|`` times 1.4826/sqrt 2, a robust standard deviation, tracked online by a
+  multiplicative quantile tracker started at the first nonzero ``|dI|``) and
   ``A`` the contact amplitude (a running ``AMPLITUDE_QUANTILE`` quantile of ``|y|`` in
   contact); ``y`` is the mean of the last ``L`` samples, ``L`` the smallest of 1..``MAX_MEAN``
   that brings ``K_SIGMA sigma / sqrt(L)`` within ``BAND_FRACTION A`` (only noisy recordings
@@ -28,9 +29,25 @@ The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
   symmetric contact curve and an air phase both have their median at ``b``) and then follows
   the current in the air, with a memory of ``BASELINE_SPOKES`` spoke periods turned.
 
-Start-up: until the wheel has turned one spoke period with the drive enabled it publishes
-contact (a rover at power-up stands on its wheels). A wheel that does not turn keeps its state
-unless the evidence is unambiguous. A disabled drive is unobservable: its last decision is
+Gait-phase prior (:mod:`rimless.detect.phasemap`): on a periodic gait the contact state is a
+function of the encoder angle modulo the spoke period. A per-wheel template of ``sgn(w) I`` over
+that angle (exponentially forgotten per spoke period turned) is classified with the same physics
+and tested against every new sample; while it predicts the current, its label at the wheel's
+angle is published where it is decisive (contact bins; air bins where a standing spoke would
+have shown), so transitions follow the learnt angles with no measurement latency; elsewhere, and
+whenever the fit test has alarmed within the last spoke period (a lifted wheel, an obstacle,
+irregular ground, a reversal), the state machine above is published. A template with no
+structure beyond its own noise is a wheel in the air.
+
+Start-up: until the wheel has turned one spoke period with the drive enabled, ``b`` is not
+known; the published decision starts at contact (a rover at power-up stands on its wheels) and
+follows provisional evidence: the mean of the last ``NEGATIVE_SAMPLES`` currents out of a band
+around the median current so far is contact; inside it for longer than the angle the contact
+curve needs to cross it, or with no structure at all (a free-spinning wheel), air. At the end
+of the warm-up ``b`` is the median over the provisional air (if a quarter of the period or
+more), else over the period. A wheel that does not turn keeps its state (the map is neither
+tested nor learnt) unless the evidence is unambiguous (a stall or jam: the residual above the
+band at zero speed is published as contact). A disabled drive is unobservable: its last decision is
 kept and published. Delay 0: the decision about sample ``k`` is published with sample ``k``.
 """
 
@@ -42,6 +59,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from rimless.detect.calibration import WheelCalibration
+from rimless.detect.phasemap import PhaseMap
 from rimless.detect.stream import StreamInput, StreamOutput
 from rimless.params import Params
 
@@ -74,9 +92,10 @@ BASELINE_SPOKES = 1.0
 DEEP_FACTOR = 1.0
 """A liftoff from below needs the stance to have reached -DEEP_FACTOR th."""
 _DIRECTION_DEADBAND_RAD_S = 0.05
-_QSTEP = 0.02
+_QSTEP = 0.02  # relative step of the quantile trackers (converged: +-2 % per sample)
 _MAD_TO_SIGMA = 1.4826
 _WARM_MAX = 4096
+_PROVISIONAL_ROWS = 256  # warm-up evidence: median over at most this many recent samples
 
 
 class OursCore:
@@ -106,9 +125,11 @@ class OursCore:
         self.warm = np.ones(m, dtype=bool)
         self.turned = np.zeros(m)
         self._warm_buf: list[np.ndarray] = []
+        self._warm_z: list[np.ndarray] = []
         self._warm_rows = np.zeros(m, dtype=np.int64)
         self.b = np.zeros(m)
         self.q_d = np.zeros(m)  # median |dI|
+        self.q_count = np.zeros(m)
         self.amp = np.zeros(m)
         self.direction = np.ones(m)
         self.z = np.ones(m, dtype=np.uint8)
@@ -119,13 +140,42 @@ class OursCore:
         self.buf = np.zeros((MAX_MEAN, m))
         self.pos_prev = np.zeros(m)
         self.cur_prev = np.zeros(m)
+        self.map = PhaseMap(m, n, crossing_margin=CROSSING_MARGIN)
+        self.z_pub = np.zeros(m, dtype=np.uint8)
+        self.z_warm = np.ones(m, dtype=np.uint8)
+        self.warm_in = np.zeros(m)
 
     def _end_warmup(self, done: np.ndarray) -> None:
         rows = np.asarray(self._warm_buf)
+        states = np.asarray(self._warm_z)
         for i in np.flatnonzero(done):
-            col = rows[-self._warm_rows[i] :, i] if self._warm_rows[i] else rows[-1:, i]
-            self.b[i] = float(np.median(col))
+            n_i = max(int(self._warm_rows[i]), 1)
+            col = rows[-n_i:, i]
+            air = col[states[-n_i:, i] == 0]
+            # the median over the provisional air if there is enough of it, else over the period
+            # (a symmetric contact curve and an air phase both have their median at b)
+            self.b[i] = float(np.median(air if 4 * air.size >= col.size else col))
             self.amp[i] = float(np.quantile(np.abs(col - self.b[i]), AMPLITUDE_QUANTILE))
+
+    def _provisional(self, cur: np.ndarray, sigma: np.ndarray, dphi: np.ndarray) -> None:
+        # warm-up evidence, starting from contact (a rover at power-up stands on its wheels):
+        # the mean of the last NEGATIVE_SAMPLES currents out of a band around the median
+        # current so far is contact; inside it for longer than the angle the contact curve
+        # needs to cross it, or with no structure at all (a free wheel), air
+        rows = np.asarray(self._warm_buf[-_PROVISIONAL_ROWS:])
+        med = np.median(rows, axis=0)
+        spread = np.quantile(np.abs(rows - med), AMPLITUDE_QUANTILE, axis=0)
+        k = min(NEGATIVE_SAMPLES, rows.shape[0])
+        mean = rows[-k:].mean(axis=0)
+        th = np.maximum(K_SIGMA * sigma / math.sqrt(k), BAND_FRACTION * spread)
+        out = np.abs(mean - med) > th
+        self.warm_in = np.where(out, 0.0, self.warm_in + dphi)
+        slope = np.maximum(spread, 1e-300) / self._sin_pin
+        timeout = 2.0 * th / slope
+        # no structure at all after a quarter period: most deviations inside the band
+        flat = (spread <= th) & (self.turned >= 0.25 * self.period)
+        z = np.where(out, 1, np.where((self.warm_in > timeout) | flat, 0, self.z_warm))
+        self.z_warm = z.astype(np.uint8)
 
     def process(self, block: StreamInput) -> StreamOutput:
         """One published decision per input row."""
@@ -155,15 +205,23 @@ class OursCore:
             dphi = np.where(en, np.abs(pos - self.pos_prev), 0.0)
             # noise: running median of |dI| (multiplicative quantile tracker)
             d_i = np.abs(cur - self.cur_prev)
-            q0 = np.where(self.q_d > 0.0, self.q_d, np.maximum(d_i, 1e-12))
-            q_new = q0 * (1.0 + _QSTEP * np.where(d_i > q0, 1.0, -1.0))
-            self.q_d = np.where(en, q_new, self.q_d)
+            # (started from the first nonzero |dI|, with a step that shrinks from 1/2 to _QSTEP
+            # so that it converges within tens of samples whatever the scale)
+            fresh = self.q_d <= 0.0
+            q0 = np.where(fresh, d_i, self.q_d)
+            eta = np.maximum(_QSTEP, 1.0 / (2.0 + self.q_count))
+            q_new = q0 * (1.0 + eta * np.where(d_i > q0, 1.0, -1.0))
+            live = en & ~(first & fresh)
+            self.q_d = np.where(live, q_new, self.q_d)
+            self.q_count = self.q_count + (live & (self.q_d > 0.0))
             sigma = self.q_d * (_MAD_TO_SIGMA / math.sqrt(2.0))
             if self.warm.any():
                 self.turned += dphi
                 self._warm_buf.append(cur.copy())
+                self._warm_z.append(self.z_warm.copy())
                 if len(self._warm_buf) > _WARM_MAX:
                     self._warm_buf.pop(0)
+                    self._warm_z.pop(0)
                 self._warm_rows = np.minimum(self._warm_rows + (self.warm & en), _WARM_MAX)
                 done = self.warm & (self.turned >= self.period)
                 if done.any():
@@ -171,6 +229,9 @@ class OursCore:
                     self.warm &= ~done
                 if not self.warm.any():
                     self._warm_buf = []
+                    self._warm_z = []
+                else:
+                    self._provisional(cur, sigma, dphi)
             moving = np.abs(vel) > _DIRECTION_DEADBAND_RAD_S
             self.direction = np.where(moving, np.sign(vel), self.direction)
             y_raw = self.direction * (cur - self.b)
@@ -199,7 +260,7 @@ class OursCore:
             neg = np.where(zone < 0.0, self.neg_count + 1.0, 0.0)
             touch = (z == 0) & ((zone > 0.0) | (neg >= NEGATIVE_SAMPLES))
             z_new = np.where(lift, 0, np.where(touch, 1, z)).astype(np.uint8)
-            z_new = np.where(self.warm, 1, z_new).astype(np.uint8)
+            z_new = np.where(self.warm, self.z_warm, z_new).astype(np.uint8)
             upd = en & ~self.warm
             # adapt: air level in the air, amplitude in contact
             a_b = np.minimum(dphi / (BASELINE_SPOKES * self.period), 1.0)
@@ -219,8 +280,26 @@ class OursCore:
             self.low = np.where(en & from_below, 0.0, self.low)
             self.pos_prev = np.where(en, pos, self.pos_prev)
             self.cur_prev = np.where(en, cur, self.cur_prev)
-            contact[k] = self.z
-            prob[k] = self.z
+            self.map.step(
+                pos,
+                dphi,
+                self.direction,
+                self.direction * cur,
+                sigma,
+                self.amp,
+                self.direction * self.b,
+                en,
+                ~self.warm,
+            )
+            lab, decisive = self.map.predict()
+            use = self.map.reliable & decisive
+            z_pub = np.where(use, lab, np.where(self.warm, self.z_warm, self.z))
+            # a stalled or jammed wheel (not turning, current above the band): contact
+            jam = (dphi <= 0.0) & (zone > 0.0) & ~self.warm
+            z_pub = np.where(jam, 1, z_pub)
+            self.z_pub = np.where(en, z_pub, self.z_pub).astype(np.uint8)
+            contact[k] = self.z_pub
+            prob[k] = self.z_pub
             filt[k] = self.direction * y + self.b
             free[k] = self.b
             cont[k] = self.b + self.direction * self.amp

@@ -1,0 +1,152 @@
+"""The gait-phase map of ``ours``: template classification, learnt transitions, fit test."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rimless.detect.phasemap import BINS, PhaseMap, classify_template
+
+N = 3
+PERIOD = 2.0 * math.pi / N
+DT = 0.01
+
+
+def test_classify_template_known_answer() -> None:
+    # air 0, touchdown step to +1, smooth fall through 0 to -0.6, liftoff step back to 0
+    air = np.zeros(30)
+    stance = np.linspace(1.0, -0.6, 33)  # passes 0 between bins 20 and 21 of the stance
+    t = np.concatenate([air, stance, np.zeros(33)])
+    th = np.full(t.size, 0.1)
+    lab = classify_template(t, th, crossing_scale_bins=40.0)
+    expect = np.concatenate([np.zeros(30), np.ones(33), np.zeros(33)]).astype(np.uint8)
+    np.testing.assert_array_equal(lab, expect)
+    # reversed rotation: the same curve read backwards enters the band from below and leaves
+    # it above, so the crossing is an air gap; the caller reverses (PhaseMap does)
+    back = classify_template(t[::-1], th, crossing_scale_bins=40.0)[::-1]
+    assert back[30:63].sum() < 33
+    # a flat template is air; an isolated outlier bin is not a stance
+    flat = np.zeros(96)
+    flat[40] = 5.0
+    np.testing.assert_array_equal(classify_template(flat, th, crossing_scale_bins=40.0), 0)
+
+
+def _gait(cycles: int, samples_per_cycle: int, noise: float, seed: int) -> tuple[np.ndarray, ...]:
+    # one wheel turning at constant speed; contact from 15 % to 65 % of each spoke period
+    # (touchdown: step to +A, then a fall to -0.6 A; liftoff: step back to the air level)
+    rng = np.random.default_rng(seed)
+    k = np.arange(cycles * samples_per_cycle)
+    pos = (k + 0.5) * PERIOD / samples_per_cycle + 0.3  # an arbitrary encoder offset
+    frac = np.mod(pos, PERIOD) / PERIOD
+    z = ((frac >= 0.15) & (frac < 0.65)).astype(np.uint8)
+    curve = np.where(z == 1, 1.0 - 1.6 * (frac - 0.15) / 0.5, 0.0)
+    cur = 0.2 + curve + rng.normal(0.0, noise, k.size)
+    return pos, z, cur
+
+
+def _run(pm: PhaseMap, pos: np.ndarray, cur: np.ndarray, sigma: float) -> tuple[np.ndarray, ...]:
+    lab = np.zeros(pos.size, dtype=np.uint8)
+    dec = np.zeros(pos.size, dtype=bool)
+    rel = np.zeros(pos.size, dtype=bool)
+    one = np.ones(1)
+    prev = pos[0]
+    for i in range(pos.size):
+        dphi = abs(pos[i] - prev)
+        prev = pos[i]
+        pm.step(
+            pos[i : i + 1],
+            np.array([dphi]),
+            one,
+            cur[i : i + 1],
+            np.array([sigma]),
+            one,  # contact amplitude 1
+            np.array([0.2]),  # air level
+            np.ones(1, dtype=bool),
+            np.ones(1, dtype=bool),
+        )
+        a, b = pm.predict()
+        lab[i], dec[i], rel[i] = a[0], b[0], pm.reliable[0]
+    return lab, dec, rel
+
+
+def test_phase_map_predicts_learnt_transitions() -> None:
+    # 96 samples per spoke period = one bin per sample: after a few cycles the transitions are
+    # predicted at the learnt angles (within a sample), decisively, before the current shows them
+    spc = BINS
+    pos, z, cur = _gait(8, spc, noise=0.05, seed=1)
+    pm = PhaseMap(1, N, crossing_margin=3.0)
+    lab, dec, rel = _run(pm, pos, cur, sigma=0.05)
+    late = slice(4 * spc, None)
+    assert rel[late].all()
+    assert dec[late].all()
+    errors = np.flatnonzero(lab[late] != z[late])
+    # only at the transitions, at most one sample each
+    edges = np.flatnonzero(np.diff(z[late].astype(int)) != 0) + 1
+    for e in errors:
+        assert np.min(np.abs(edges - e)) <= 1
+    assert errors.size <= edges.size
+
+
+def test_phase_map_never_learnt_has_no_weight() -> None:
+    pm = PhaseMap(2, N, crossing_margin=3.0)
+    assert not pm.reliable.any()
+    _, dec = pm.predict()
+    assert not dec.any()
+    # less than one visit of every bin: still not used
+    pos, _, cur = _gait(1, BINS, noise=0.05, seed=2)
+    pm1 = PhaseMap(1, N, crossing_margin=3.0)
+    _, dec1, rel1 = _run(pm1, pos[: BINS // 2], cur[: BINS // 2], sigma=0.05)
+    assert not rel1.any()
+    assert not dec1.any()
+
+
+def test_phase_map_lifted_wheel_alarms() -> None:
+    # the map has learnt a stance; the wheel is lifted (current at the air level): the fit test
+    # rejects the map within a few samples of the first stance bin it contradicts
+    spc = BINS
+    pos, z, cur = _gait(6, spc, noise=0.02, seed=3)
+    k = 5 * spc
+    lifted = cur.copy()
+    lifted[k:] = 0.2 + np.random.default_rng(4).normal(0.0, 0.02, lifted.size - k)
+    pm = PhaseMap(1, N, crossing_margin=3.0)
+    _, _, rel = _run(pm, pos, lifted, sigma=0.02)
+    assert rel[k - 1]
+    first_stance = k + int(np.argmax(z[k:] == 1))
+    assert not rel[first_stance + 5]
+
+
+def test_phase_map_standstill_changes_nothing() -> None:
+    spc = BINS
+    pos, _, cur = _gait(5, spc, noise=0.02, seed=5)
+    pm = PhaseMap(1, N, crossing_margin=3.0)
+    _run(pm, pos, cur, sigma=0.02)
+    before = (pm.mean.copy(), pm.weight.copy(), pm.labels.copy(), pm.reliable.copy())
+    # not turning, wild currents (a jam): the template, labels and reliability are kept
+    hold = np.full(50, pos[-1])
+    _run(pm, hold, np.full(50, 9.0), sigma=0.02)
+    np.testing.assert_array_equal(pm.mean, before[0])
+    np.testing.assert_array_equal(pm.weight, before[1])
+    np.testing.assert_array_equal(pm.labels, before[2])
+    np.testing.assert_array_equal(pm.reliable, before[3])
+
+
+def test_ours_jam_at_standstill_is_contact() -> None:
+    from rimless.detect import OursCore, StreamInput
+    from rimless.params import load_params
+
+    # learn a tripod-like gait, then stop the wheel at an air angle and drive a high current
+    pos, z, cur = _gait(6, BINS, noise=0.01, seed=6)
+    k_air = int(np.flatnonzero(z == 0)[-1])
+    pos, cur = pos[: k_air + 1], cur[: k_air + 1]
+    hold = 30
+    pos_all = np.concatenate([pos, np.full(2 * hold, pos[-1])])
+    cur_all = np.concatenate([cur, np.full(hold, 0.2), np.full(hold, 3.0)])
+    vel = np.concatenate([np.full(pos.size, PERIOD / BINS / DT), np.zeros(2 * hold)])
+    block = StreamInput(
+        cur_all[:, None], pos_all[:, None], vel[:, None], np.ones((pos_all.size, 1), bool)
+    )
+    out = OursCore(load_params(None), ["01"], delta_s=DT).process(block).contact[:, 0]
+    assert out[pos.size - 1] == 0  # in the air when it stops
+    np.testing.assert_array_equal(out[pos.size : pos.size + hold], 0)  # stopped: state kept
+    assert out[pos.size + hold + 3 :].all()  # jammed: contact
