@@ -14,7 +14,7 @@ from rimless.evaluate import align_labels, evaluate, match_touchdowns, touchdown
 def test_per_sample_scores_by_hand() -> None:
     truth = {"01": np.array([0, 0, 1, 1, 1, 1, 0, 0, 1, 1])}
     det = {"01": np.array([0, 1, 1, 1, 0, 1, 0, 0, 0, 1])}
-    ev = evaluate(truth, det, sample_rate_hz=100.0, match_window_s=0.02)
+    ev = evaluate(truth, det, sample_rate_hz=100.0, match_window_s=0.02, min_air_s=0.0)
     m = ev.per_wheel["01"]
     # TP 4 (2,3,5,9)  FP 1 (1)  FN 2 (4,8)  TN 3 (0,6,7)
     assert (m.true_positive, m.false_positive, m.false_negative, m.true_negative) == (4, 1, 2, 3)
@@ -55,6 +55,22 @@ def test_onsets_and_matching() -> None:
     ti, di = match_touchdowns([10, 20, 30], [8, 19, 21, 50], window_samples=3)
     np.testing.assert_array_equal(ti, [0, 1])
     np.testing.assert_array_equal(di, [0, 1])
+
+
+def test_short_air_phases_are_not_touchdowns() -> None:
+    # air runs before the onsets: 2 (start counts as air), 1, 3, 2
+    x = [0, 0, 1, 1, 0, 1, 1, 0, 0, 0, 1, 0, 0, 1]
+    np.testing.assert_array_equal(touchdown_onsets(x), [2, 5, 10, 13])
+    np.testing.assert_array_equal(touchdown_onsets(x, min_air_samples=2), [2, 10, 13])
+    np.testing.assert_array_equal(touchdown_onsets(x, min_air_samples=3), [10])
+    # evaluate: 30 ms at 100 Hz is three samples; the same rule for truth and detection
+    truth = {"01": np.array(x)}
+    det = {"01": np.array(x)}
+    m = evaluate(truth, det, sample_rate_hz=100.0).per_wheel["01"]
+    assert (m.touchdowns_true, m.touchdowns_matched, m.touchdowns_false) == (1, 1, 0)
+    m0 = evaluate(truth, det, sample_rate_hz=100.0, min_air_s=0.0).per_wheel["01"]
+    assert m0.touchdowns_true == 4
+    assert m.accuracy == m0.accuracy == 1.0  # sample scores use the raw contact
 
 
 def test_nan_when_undefined() -> None:

@@ -3,6 +3,7 @@
 from rimless.evaluate.align import align_labels
 from rimless.evaluate.metrics import (
     DEFAULT_MATCH_WINDOW_S,
+    DEFAULT_MIN_AIR_S,
     ContactMetrics,
     Evaluation,
     evaluate,
@@ -12,6 +13,7 @@ from rimless.evaluate.metrics import (
 
 __all__ = [
     "DEFAULT_MATCH_WINDOW_S",
+    "DEFAULT_MIN_AIR_S",
     "ContactMetrics",
     "Evaluation",
     "align_labels",

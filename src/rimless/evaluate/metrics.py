@@ -7,7 +7,11 @@ Per-sample scores (contact = the positive class): accuracy, precision, recall, F
 accuracy (mean of recall and specificity), intersection over union (TP / (TP + FP + FN)).
 
 Touchdowns are 0 -> 1 onsets (sample ``k`` with ``x[k - 1] == 0`` and ``x[k] == 1``, both
-observable). Each true onset is matched, in time order, to the earliest unmatched detected
+observable) that end an air phase of at least ``min_air_s`` (default 30 ms): a shorter loss of
+contact is a foot bouncing or two spokes handing the load over (the simulator's truth shows
+one at many synchronous-gait transfers), not the start of a stance, and no 100 Hz current can
+show it. The same rule applies to true and detected onsets; the per-sample scores use the raw
+contact. Each true onset is matched, in time order, to the earliest unmatched detected
 onset within ``match_window_s`` of it (before or after); the latency of a match is detected
 minus true onset time (positive: late). Unmatched true onsets are missed touchdowns, unmatched
 detected onsets false touchdowns. Undefined ratios (no positives, no touchdowns) are NaN.
@@ -28,6 +32,7 @@ from rimless.errors import RimlessError
 
 __all__ = [
     "DEFAULT_MATCH_WINDOW_S",
+    "DEFAULT_MIN_AIR_S",
     "ContactMetrics",
     "Evaluation",
     "evaluate",
@@ -39,6 +44,12 @@ DEFAULT_MATCH_WINDOW_S = 0.25
 """A detected touchdown counts if within 250 ms of the true one: a quarter of a spoke period
 at the fastest drive speed of interest (5 rad/s, n = 3: 0.42 s per spoke) would be tighter, a
 full SG delay (250 ms, ERRATA 9) still counts as found, but late."""
+
+
+DEFAULT_MIN_AIR_S = 0.03
+"""Shortest air phase before an onset that makes it a touchdown, s: three samples at 100 Hz.
+Spoke transfers and foot bounces (1-2 samples in the simulator's truth) are shorter; the
+shortest air phase of a gait, a tripod wheel at 5 rad/s, lasts about 0.15 s."""
 
 
 def _ratio(num: float, den: float) -> float:
@@ -104,8 +115,12 @@ class Evaluation:
         }
 
 
-def touchdown_onsets(contact: ArrayLike, observable: ArrayLike | None = None) -> IntArray:
-    """Sample indices ``k`` of 0 -> 1 onsets with samples ``k - 1`` and ``k`` observable."""
+def touchdown_onsets(
+    contact: ArrayLike, observable: ArrayLike | None = None, *, min_air_samples: int = 1
+) -> IntArray:
+    """Sample indices ``k`` of 0 -> 1 onsets with samples ``k - 1`` and ``k`` observable and at
+    least ``min_air_samples`` samples of no contact before ``k`` (the start of the recording
+    counts as air)."""
     x = np.asarray(contact) != 0
     on = np.zeros(x.shape, dtype=bool)
     on[1:] = x[1:] & ~x[:-1]
@@ -113,7 +128,14 @@ def touchdown_onsets(contact: ArrayLike, observable: ArrayLike | None = None) ->
         obs = np.asarray(observable, dtype=bool)
         on[1:] &= obs[1:] & obs[:-1]
         on[0] = False
-    return np.flatnonzero(on).astype(np.int64)
+    onsets = np.flatnonzero(on).astype(np.int64)
+    if min_air_samples > 1 and onsets.size:
+        index = np.arange(x.size, dtype=np.int64)
+        last_contact = np.maximum.accumulate(np.where(x, index, -1))
+        before = last_contact[onsets - 1]  # the last contact sample before each onset
+        air = np.where(before < 0, onsets, onsets - 1 - before)
+        onsets = onsets[air >= min_air_samples]
+    return onsets
 
 
 def match_touchdowns(
@@ -194,6 +216,7 @@ def evaluate(
     sample_rate_hz: float,
     observable: Mapping[str, ArrayLike] | None = None,
     match_window_s: float = DEFAULT_MATCH_WINDOW_S,
+    min_air_s: float = DEFAULT_MIN_AIR_S,
 ) -> Evaluation:
     """Score detected contacts against the truth, per wheel and pooled.
 
@@ -206,12 +229,15 @@ def evaluate(
             ``None``: everywhere.
         match_window_s: largest distance between a true and a detected touchdown that still
             matches, s.
+        min_air_s: shortest air phase before an onset that makes it a touchdown, s (module
+            docstring); 0 counts every 0 -> 1 onset.
     """
     if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
         raise RimlessError(f"sample_rate_hz: must be positive, got {sample_rate_hz}")
     if not truth:
         raise RimlessError("evaluate: no ground truth wheels")
     window = match_window_s * sample_rate_hz
+    min_air = max(1, round(min_air_s * sample_rate_hz))
     per_wheel: dict[str, ContactMetrics] = {}
     timeline: dict[str, np.ndarray] = {}
     obs_out: dict[str, BoolArray] = {}
@@ -238,8 +264,8 @@ def evaluate(
             tn=int(np.count_nonzero(~t & ~d & obs)),
             fn=int(np.count_nonzero(t & ~d & obs)),
         )
-        on_t = touchdown_onsets(t, obs)
-        on_d = touchdown_onsets(d, obs)
+        on_t = touchdown_onsets(t, obs, min_air_samples=min_air)
+        on_d = touchdown_onsets(d, obs, min_air_samples=min_air)
         mi, mj = match_touchdowns(on_t, on_d, window_samples=window)
         c.td_true, c.td_det, c.td_matched = int(on_t.size), int(on_d.size), int(mi.size)
         lat = (on_d[mj] - on_t[mi]).astype(np.float64) * (1000.0 / sample_rate_hz)
