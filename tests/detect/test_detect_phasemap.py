@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from rimless.detect.phasemap import BINS, PhaseMap, classify_template
+from rimless.detect.phasemap import BINS, PhaseMap, classify_template, flat_level
 
 N = 3
 PERIOD = 2.0 * math.pi / N
@@ -30,6 +30,38 @@ def test_classify_template_known_answer() -> None:
     flat = np.zeros(96)
     flat[40] = 5.0
     np.testing.assert_array_equal(classify_template(flat, th, crossing_scale_bins=40.0), 0)
+
+
+def test_classify_template_shallow_negative_end() -> None:
+    # the stance's negative end is within the band (noise, or load taken over by the other
+    # wheels): the band run after the positive lobe is entered and left above; the stance goes
+    # on while the template is below the air level and ends at the step back up to it
+    t = np.concatenate([np.zeros(30), np.full(20, 1.0), np.linspace(0.05, -0.05, 6)])
+    t = np.concatenate([t, np.full(14, -0.05), np.zeros(26)])  # stance: bins 30..69
+    th = np.full(t.size, 0.1)
+    lab = classify_template(t, th, crossing_scale_bins=1e3)  # every band run is "short"
+    expect = np.zeros(t.size, dtype=np.uint8)
+    expect[30:70] = 1
+    np.testing.assert_array_equal(lab, expect)
+    # without the fall below the air level (a dip between two lobes): the short-run rule
+    dip = np.concatenate([np.zeros(30), np.full(20, 1.0), np.full(6, 0.05), np.full(20, 1.0)])
+    dip = np.concatenate([dip, np.zeros(20)])
+    lab = classify_template(dip, np.full(dip.size, 0.1), crossing_scale_bins=1e3)
+    np.testing.assert_array_equal(lab[30:76], 1)
+
+
+def test_flat_level_finds_the_air() -> None:
+    # air at 0.3 for 50 bins, then a stance above it: the longest flat stretch is the air
+    rng = np.random.default_rng(7)
+    stance = 0.3 + np.sin(np.linspace(0.0, math.pi, 46)) * 1.0
+    t = np.concatenate([np.full(50, 0.3), stance]) + rng.normal(0.0, 0.01, 96)
+    th = np.full(96, 0.05)
+    level = flat_level(t, th, min_bins=10.0)
+    assert level is not None
+    assert abs(level - 0.3) < 0.01
+    # a curve that is never flat for longer than min_bins: no air (synchronous gait)
+    ramp = np.linspace(1.0, -1.0, 96)
+    assert flat_level(ramp, th, min_bins=10.0) is None
 
 
 def _gait(cycles: int, samples_per_cycle: int, noise: float, seed: int) -> tuple[np.ndarray, ...]:
@@ -129,6 +161,31 @@ def test_phase_map_standstill_changes_nothing() -> None:
     np.testing.assert_array_equal(pm.weight, before[1])
     np.testing.assert_array_equal(pm.labels, before[2])
     np.testing.assert_array_equal(pm.reliable, before[3])
+
+
+def test_phase_map_keeps_a_template_per_direction() -> None:
+    # forwards, then backwards over the same angles with another current: the forward template
+    # is kept (only forgotten with the angle turned), and used again after the second reversal
+    pos, _, cur = _gait(5, BINS, noise=0.01, seed=8)
+    pm = PhaseMap(1, N, crossing_margin=3.0)
+    _run(pm, pos, cur, sigma=0.01)
+    forward = pm.mean.copy()
+    back = pos[-1] - (pos - pos[0])[: 2 * BINS]
+    for p, c in zip(back, np.full(back.size, 5.0), strict=True):
+        step = abs(p - pos[-1]) if p == back[0] else PERIOD / BINS
+        _step(pm, p, step, -1.0, c)
+    assert np.allclose(pm.mean, -5.0, atol=1e-9)  # backwards: its own template (x = -I)
+    _step(pm, back[-1], PERIOD / BINS, 1.0, cur[0])
+    changed = np.flatnonzero(~np.isclose(pm.mean[0], forward[0]))
+    assert changed.size <= 2  # forwards again: the forward template, one sample learnt
+
+
+def _step(pm: PhaseMap, pos: float, dphi: float, direction: float, cur: float) -> None:
+    d = np.array([direction])
+    one = np.ones(1)
+    flag = np.ones(1, dtype=bool)
+    x = np.array([direction * cur])
+    pm.step(np.array([pos]), np.array([dphi]), d, x, one * 0.01, one, d * 0.2, flag, flag)
 
 
 def test_ours_jam_at_standstill_is_contact() -> None:

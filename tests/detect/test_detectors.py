@@ -189,6 +189,24 @@ def test_ours_state_machine_known_answer() -> None:
     np.testing.assert_array_equal(z[k + 82 :], 0)  # liftoff within a sample of the step
 
 
+def test_ours_steep_fall_to_the_air_is_liftoff() -> None:
+    # the load taken over by the other wheels: the current falls from the stance to the air
+    # level within a sample and stays there (no negative end); the air phase (109 samples,
+    # 1.09 rad) is shorter than three model crossings of the band (~1.3 rad), so only the
+    # steepness of the fall tells it from a crossing with the foot upright
+    dt = 0.01
+    spc = 209  # samples per spoke period (2 pi / 3 rad) at 1 rad/s
+    one = np.concatenate([np.full(100, 1.1), np.full(spc - 100, 0.1)])
+    cur = np.tile(one, 3) + np.random.default_rng(1).normal(0.0, 1e-3, 3 * spc)
+    vel = np.full(cur.size, 1.0)
+    pos = vel * (np.arange(cur.size, dtype=np.float64) * dt)
+    block = StreamInput(cur[:, None], pos[:, None], vel[:, None], np.ones((cur.size, 1), bool))
+    z = OursCore(PARAMS, ["01"], delta_s=dt).process(block).contact[:, 0]
+    k = spc  # the second spoke period (warm-up done; the state machine decides)
+    assert z[k + 5 : k + 100].all()
+    np.testing.assert_array_equal(z[k + 110 : k + spc], 0)
+
+
 def test_calibration_toml_roundtrip(tmp_path: Path) -> None:
     cal = calibrate([REC], params=PARAMS).calibration
     path = tmp_path / "cal.toml"

@@ -16,7 +16,7 @@ from rimless.detect.calibration import (
 )
 from rimless.detect.modelterms import gravity_shape, spoke_deviation_rad
 from rimless.detect.ours import OursCore
-from rimless.detect.phasemap import PhaseMap, classify_template
+from rimless.detect.phasemap import PhaseMap, classify_template, flat_level
 from rimless.detect.result import DetectionResult, DetectionTraces
 from rimless.detect.shortcontact import ShortContactFilter, short_contact_filter
 from rimless.detect.stream import DelayLine, StreamingDetector, StreamInput, StreamOutput
@@ -52,6 +52,7 @@ __all__ = [
     "calibrated_currents",
     "classify_template",
     "detect",
+    "flat_level",
     "gravity_shape",
     "load_calibration",
     "recording_head",

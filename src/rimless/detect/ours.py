@@ -16,8 +16,11 @@ The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
   a row (a load that drives the wheel, e.g. downhill or at start-up);
 - contact -> free when ``y`` enters the band from below (liftoff; mid-way through a spoke
   transfer this gives the short gap the truth has there too), or stays in the band, entered from
-  above, for longer than ``CROSSING_MARGIN`` times the angle the contact curve needs to cross
-  it (the foot upright: the state is kept while the two hypotheses coincide);
+  above, for longer than ``CROSSING_MARGIN`` times the angle the band needs to be crossed (the
+  foot upright: the state is kept while the two hypotheses coincide): the smaller of the
+  contact curve's crossing ``2 th / slope`` and twice the angle of the descent that led into the
+  band (from ``2 th`` to ``th``): a current that falls faster than the gravity curve and stays is
+  the load taken over by the other wheels, not the foot passing upright;
 - thresholds scale-free: ``th = max(K_SIGMA sigma_y, BAND_FRACTION A)`` with ``sigma`` the noise
   (median of ``|dI|`` times 1.4826/sqrt 2, a robust standard deviation, tracked online by a
   multiplicative quantile tracker started at the first nonzero ``|dI|``) and
@@ -29,6 +32,9 @@ The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
   symmetric contact curve and an air phase both have their median at ``b``) and then follows
   the current in the air, with a memory of ``BASELINE_SPOKES`` spoke periods turned.
 
+The per-sample loop is scalar Python over the wheels (for a handful of motors several times
+faster than numpy calls on arrays of that size).
+
 Gait-phase prior (:mod:`rimless.detect.phasemap`): on a periodic gait the contact state is a
 function of the encoder angle modulo the spoke period. A per-wheel template of ``sgn(w) I`` over
 that angle (exponentially forgotten per spoke period turned) is classified with the same physics
@@ -37,7 +43,9 @@ angle is published where it is decisive (contact bins; air bins where a standing
 have shown), so transitions follow the learnt angles with no measurement latency; elsewhere, and
 whenever the fit test has alarmed within the last spoke period (a lifted wheel, an obstacle,
 irregular ground, a reversal), the state machine above is published. A template with no
-structure beyond its own noise is a wheel in the air.
+structure beyond its own noise is a wheel in the air. Where the map is published, the state
+machine adopts its decision, and the air level ``b`` follows the current wherever the map says
+air (so neither can lock off the air while the machine is held in contact).
 
 Start-up: until the wheel has turned one spoke period with the drive enabled, ``b`` is not
 known; the published decision starts at contact (a rover at power-up stands on its wheels) and
@@ -121,34 +129,39 @@ class OursCore:
         self.dt = float(delta_s)
         self.period = 2.0 * math.pi / n
         self._sin_pin = math.sin(math.pi / n)
-        self.started = np.zeros(m, dtype=bool)
-        self.warm = np.ones(m, dtype=bool)
-        self.turned = np.zeros(m)
+        # per-wheel state as Python lists: the per-sample loop is scalar (for a handful of
+        # motors several times faster than numpy calls on arrays of that size)
+        self.started = [False] * m
+        self.warm = [True] * m
+        self.turned = [0.0] * m
         self._warm_buf: list[np.ndarray] = []
         self._warm_z: list[np.ndarray] = []
         self._warm_rows = np.zeros(m, dtype=np.int64)
-        self.b = np.zeros(m)
-        self.q_d = np.zeros(m)  # median |dI|
-        self.q_count = np.zeros(m)
-        self.amp = np.zeros(m)
-        self.direction = np.ones(m)
-        self.z = np.ones(m, dtype=np.uint8)
-        self.last_zone = np.ones(m)
-        self.band_rad = np.zeros(m)
-        self.neg_count = np.zeros(m)
-        self.low = np.zeros(m)
-        self.buf = np.zeros((MAX_MEAN, m))
-        self.pos_prev = np.zeros(m)
-        self.cur_prev = np.zeros(m)
+        self.b = [0.0] * m
+        self.q_d = [0.0] * m  # median |dI|
+        self.q_count = [0.0] * m
+        self.amp = [0.0] * m
+        self.direction = [1.0] * m
+        self.z = [1] * m
+        self.last_zone = [1.0] * m
+        self.band_rad = [0.0] * m
+        self.high_rad = [0.0] * m  # angle turned since y was last at least 2 th
+        self.descent_rad = [math.inf] * m  # that angle when the band was entered from above
+        self.neg_count = [0.0] * m
+        self.low = [0.0] * m
+        self.buf = [[0.0] * MAX_MEAN for _ in range(m)]  # newest first
+        self.pos_prev = [0.0] * m
+        self.cur_prev = [0.0] * m
         self.map = PhaseMap(m, n, crossing_margin=CROSSING_MARGIN)
-        self.z_pub = np.zeros(m, dtype=np.uint8)
-        self.z_warm = np.ones(m, dtype=np.uint8)
-        self.warm_in = np.zeros(m)
+        self.z_pub = [0] * m
+        self.z_warm = [1] * m
+        self.warm_in = [0.0] * m
+        self._any_warm = True
 
     def _end_warmup(self, done: np.ndarray) -> None:
         rows = np.asarray(self._warm_buf)
         states = np.asarray(self._warm_z)
-        for i in np.flatnonzero(done):
+        for i in np.flatnonzero(done).tolist():
             n_i = max(int(self._warm_rows[i]), 1)
             col = rows[-n_i:, i]
             air = col[states[-n_i:, i] == 0]
@@ -157,153 +170,221 @@ class OursCore:
             self.b[i] = float(np.median(air if 4 * air.size >= col.size else col))
             self.amp[i] = float(np.quantile(np.abs(col - self.b[i]), AMPLITUDE_QUANTILE))
 
-    def _provisional(self, cur: np.ndarray, sigma: np.ndarray, dphi: np.ndarray) -> None:
+    def _provisional(self, sigma: np.ndarray, dphi: np.ndarray) -> None:
         # warm-up evidence, starting from contact (a rover at power-up stands on its wheels):
         # the mean of the last NEGATIVE_SAMPLES currents out of a band around the median
         # current so far is contact; inside it for longer than the angle the contact curve
         # needs to cross it, or with no structure at all (a free wheel), air
-        rows = np.asarray(self._warm_buf[-_PROVISIONAL_ROWS:])
+        # (only rows with the drives enabled: a disabled drive's current says nothing about the
+        # air level; the window is the shortest enabled history among the warming wheels)
+        counts = [int(c) for c, w in zip(self._warm_rows.tolist(), self.warm, strict=True) if w]
+        window = min([c for c in counts if c > 0], default=1)
+        rows = np.asarray(self._warm_buf[-min(window, _PROVISIONAL_ROWS) :])
         med = np.median(rows, axis=0)
         spread = np.quantile(np.abs(rows - med), AMPLITUDE_QUANTILE, axis=0)
         k = min(NEGATIVE_SAMPLES, rows.shape[0])
         mean = rows[-k:].mean(axis=0)
         th = np.maximum(K_SIGMA * sigma / math.sqrt(k), BAND_FRACTION * spread)
         out = np.abs(mean - med) > th
-        self.warm_in = np.where(out, 0.0, self.warm_in + dphi)
+        warm_in = np.where(out, 0.0, np.asarray(self.warm_in) + dphi)
+        self.warm_in = warm_in.tolist()
         slope = np.maximum(spread, 1e-300) / self._sin_pin
         timeout = 2.0 * th / slope
         # no structure at all after a quarter period: most deviations inside the band
-        flat = (spread <= th) & (self.turned >= 0.25 * self.period)
-        z = np.where(out, 1, np.where((self.warm_in > timeout) | flat, 0, self.z_warm))
-        self.z_warm = z.astype(np.uint8)
+        flat = (spread <= th) & (np.asarray(self.turned) >= 0.25 * self.period)
+        z = np.where(out, 1, np.where((warm_in > timeout) | flat, 0, np.asarray(self.z_warm)))
+        self.z_warm = [int(v) for v in z.tolist()]
+
+    def _warmup(
+        self, cur: list[float], en: list[bool], sigma: list[float], dphi: list[float]
+    ) -> None:
+        m = len(self.motor_ids)
+        for i in range(m):
+            self.turned[i] += dphi[i]
+        self._warm_buf.append(np.array(cur))
+        self._warm_z.append(np.array(self.z_warm, dtype=np.uint8))
+        if len(self._warm_buf) > _WARM_MAX:
+            self._warm_buf.pop(0)
+            self._warm_z.pop(0)
+        warm = np.array(self.warm)
+        self._warm_rows = np.minimum(self._warm_rows + (warm & np.array(en)), _WARM_MAX)
+        done = warm & (np.array(self.turned) >= self.period)
+        if done.any():
+            self._end_warmup(done)
+            for i in np.flatnonzero(done).tolist():
+                self.warm[i] = False
+        if not any(self.warm):
+            self._any_warm = False
+            self._warm_buf = []
+            self._warm_z = []
+        else:
+            self._provisional(np.array(sigma), np.array(dphi))
 
     def process(self, block: StreamInput) -> StreamOutput:
         """One published decision per input row."""
         rows = len(block)
         m = len(self.motor_ids)
         contact = np.empty((rows, m), dtype=np.uint8)
-        prob = np.empty((rows, m))
         filt = np.empty((rows, m))
         free = np.empty((rows, m))
         cont = np.empty((rows, m))
-        cur_all, pos_all, vel_all, en_all = (
-            block.current_a,
-            block.position_rad,
-            block.velocity_rad_s,
-            block.enabled,
-        )
+        cur_all = block.current_a.tolist()
+        pos_all = block.position_rad.tolist()
+        vel_all = block.velocity_rad_s.tolist()
+        en_all = block.enabled.tolist()
         sin_pin = self._sin_pin
+        sig_of_q = _MAD_TO_SIGMA / math.sqrt(2.0)
+        a_b_rad = BASELINE_SPOKES * self.period
+        wheels = range(m)
+        started, q_d, q_count = self.started, self.q_d, self.q_count
+        pos_prev, cur_prev = self.pos_prev, self.cur_prev
+        pmap = self.map
         for k in range(rows):
             cur = cur_all[k]
             pos = pos_all[k]
             vel = vel_all[k]
             en = en_all[k]
-            first = en & ~self.started
-            self.pos_prev = np.where(first, pos, self.pos_prev)
-            self.cur_prev = np.where(first, cur, self.cur_prev)
-            self.started |= en
-            dphi = np.where(en, np.abs(pos - self.pos_prev), 0.0)
-            # noise: running median of |dI| (multiplicative quantile tracker)
-            d_i = np.abs(cur - self.cur_prev)
-            # (started from the first nonzero |dI|, with a step that shrinks from 1/2 to _QSTEP
-            # so that it converges within tens of samples whatever the scale)
-            fresh = self.q_d <= 0.0
-            q0 = np.where(fresh, d_i, self.q_d)
-            eta = np.maximum(_QSTEP, 1.0 / (2.0 + self.q_count))
-            q_new = q0 * (1.0 + eta * np.where(d_i > q0, 1.0, -1.0))
-            live = en & ~(first & fresh)
-            self.q_d = np.where(live, q_new, self.q_d)
-            self.q_count = self.q_count + (live & (self.q_d > 0.0))
-            sigma = self.q_d * (_MAD_TO_SIGMA / math.sqrt(2.0))
-            if self.warm.any():
-                self.turned += dphi
-                self._warm_buf.append(cur.copy())
-                self._warm_z.append(self.z_warm.copy())
-                if len(self._warm_buf) > _WARM_MAX:
-                    self._warm_buf.pop(0)
-                    self._warm_z.pop(0)
-                self._warm_rows = np.minimum(self._warm_rows + (self.warm & en), _WARM_MAX)
-                done = self.warm & (self.turned >= self.period)
-                if done.any():
-                    self._end_warmup(done)
-                    self.warm &= ~done
-                if not self.warm.any():
-                    self._warm_buf = []
-                    self._warm_z = []
-                else:
-                    self._provisional(cur, sigma, dphi)
-            moving = np.abs(vel) > _DIRECTION_DEADBAND_RAD_S
-            self.direction = np.where(moving, np.sign(vel), self.direction)
-            y_raw = self.direction * (cur - self.b)
-            self.buf = np.roll(self.buf, 1, axis=0)
-            self.buf[0] = y_raw
-            # averaging length: the least L with K sigma / sqrt(L) <= BAND_FRACTION A
-            need = np.minimum((K_SIGMA * sigma) / np.maximum(BAND_FRACTION * self.amp, 1e-300), 1e3)
-            ell = np.clip(np.ceil(need * need), 1, MAX_MEAN).astype(np.int64)
-            csum = np.cumsum(self.buf, axis=0)
-            y = csum[ell - 1, np.arange(m)] / ell
-            th = np.maximum(K_SIGMA * sigma / np.sqrt(ell), BAND_FRACTION * self.amp)
-            zone = np.where(y > th, 1.0, np.where(y < -th, -1.0, 0.0))
-            z = self.z
-            # contact -> free
-            in_band = zone == 0.0
-            # a liftoff comes from well below (the stance's negative end) back past -th/2
-            deep = np.where(zone < 0.0, np.minimum(self.low, y), np.where(in_band, self.low, 0.0))
-            from_below = (
-                in_band & (self.last_zone < 0.0) & (y > -0.5 * th) & (deep < -DEEP_FACTOR * th)
+            dphi = [0.0] * m
+            sigma = [0.0] * m
+            for i in wheels:
+                c = cur[i]
+                e = en[i]
+                first = e and not started[i]
+                if first:
+                    pos_prev[i] = pos[i]
+                    cur_prev[i] = c
+                if e:
+                    started[i] = True
+                    dphi[i] = abs(pos[i] - pos_prev[i])
+                # noise: running median of |dI| (multiplicative quantile tracker), started from
+                # the first nonzero |dI|, with a step that shrinks from 1/2 to _QSTEP so that it
+                # converges within tens of samples whatever the scale
+                q = q_d[i]
+                fresh = q <= 0.0
+                if e and not (first and fresh):
+                    d_i = abs(c - cur_prev[i])
+                    q0 = d_i if fresh else q
+                    eta = max(_QSTEP, 1.0 / (2.0 + q_count[i]))
+                    q = q0 * (1.0 + eta * (1.0 if d_i > q0 else -1.0))
+                    q_d[i] = q
+                    if q > 0.0:
+                        q_count[i] += 1.0
+                sigma[i] = q * sig_of_q
+            if self._any_warm:
+                self._warmup(cur, en, sigma, dphi)
+            warm = self.warm
+            x = [0.0] * m
+            level = [0.0] * m
+            zones = [0.0] * m
+            followed = [False] * m
+            for i in wheels:
+                e = en[i]
+                v = vel[i]
+                if abs(v) > _DIRECTION_DEADBAND_RAD_S:
+                    self.direction[i] = 1.0 if v > 0.0 else -1.0
+                d = self.direction[i]
+                c = cur[i]
+                b = self.b[i]
+                amp = self.amp[i]
+                sg = sigma[i]
+                dp = dphi[i]
+                buf = self.buf[i]
+                buf.pop()
+                buf.insert(0, d * (c - b))
+                # averaging length: the least L with K sigma / sqrt(L) <= BAND_FRACTION A
+                need = min((K_SIGMA * sg) / max(BAND_FRACTION * amp, 1e-300), 1e3)
+                ell = min(max(math.ceil(need * need), 1), MAX_MEAN)
+                s = buf[0]
+                for j in range(1, ell):
+                    s += buf[j]
+                y = s / ell
+                th = max(K_SIGMA * sg / math.sqrt(ell), BAND_FRACTION * amp)
+                zone = 1.0 if y > th else (-1.0 if y < -th else 0.0)
+                zones[i] = zone
+                z = self.z[i]
+                low = self.low[i]
+                # contact -> free
+                in_band = zone == 0.0
+                # a liftoff comes from well below (the stance's negative end) back past -th/2
+                deep = min(low, y) if zone < 0.0 else (low if in_band else 0.0)
+                from_below = (
+                    in_band
+                    and self.last_zone[i] < 0.0
+                    and y > -0.5 * th
+                    and deep < -DEEP_FACTOR * th
+                )
+                band_rad = self.band_rad[i] + dp if in_band else 0.0
+                high_rad = 0.0 if y >= 2.0 * th else self.high_rad[i] + dp
+                descent = self.descent_rad[i]
+                if in_band and band_rad <= dp and self.last_zone[i] > 0.0:
+                    descent = high_rad  # entering the band from above
+                slope = max(max(amp, th), 1e-300) / sin_pin  # |dy/dpsi| near upright
+                # the crossing angle of the band: from the model's slope, or from the descent
+                # that led into it (th in y within `descent`) if that was steeper (the load taken
+                # over by other wheels, not the gravity curve: the current falls and stays)
+                timeout = CROSSING_MARGIN * min(2.0 * th / slope, 2.0 * descent)
+                lift = z == 1 and in_band and (from_below or band_rad > timeout)
+                # free -> contact
+                neg = self.neg_count[i] + 1.0 if zone < 0.0 else 0.0
+                touch = z == 0 and (zone > 0.0 or neg >= NEGATIVE_SAMPLES)
+                z_new = 0 if lift else (1 if touch else z)
+                if warm[i]:
+                    z_new = self.z_warm[i]
+                if e:
+                    if not warm[i]:
+                        # adapt: air level in the air, amplitude in contact
+                        if z_new == 0 and in_band:
+                            b = b + min(dp / a_b_rad, 1.0) * (c - b)
+                            self.b[i] = b
+                            followed[i] = True
+                        elif z_new == 1 and dp > 0.0:
+                            step = _QSTEP * max(amp, th)
+                            if abs(y) > amp:
+                                amp = amp + step * AMPLITUDE_QUANTILE
+                            else:
+                                amp = amp + -step * (1.0 - AMPLITUDE_QUANTILE)
+                            self.amp[i] = amp
+                    self.z[i] = z_new
+                    if not in_band:
+                        self.last_zone[i] = zone
+                    self.band_rad[i] = band_rad
+                    self.high_rad[i] = high_rad
+                    self.descent_rad[i] = descent
+                    self.neg_count[i] = neg
+                    if from_below:
+                        self.low[i] = 0.0
+                    elif not in_band:
+                        self.low[i] = deep
+                    pos_prev[i] = pos[i]
+                    cur_prev[i] = c
+                x[i] = d * c
+                level[i] = d * b
+                filt[k, i] = d * y + b
+                free[k, i] = b
+                cont[k, i] = b + d * amp
+            pmap.step(
+                pos, dphi, self.direction, x, sigma, self.amp, level, en, [not w for w in warm]
             )
-            band_rad = np.where(in_band, self.band_rad + dphi, 0.0)
-            slope = np.maximum(np.maximum(self.amp, th), 1e-300) / sin_pin  # |dy/dpsi| near upright
-            timeout = CROSSING_MARGIN * 2.0 * th / slope
-            lift = (z == 1) & in_band & (from_below | (band_rad > timeout))
-            # free -> contact
-            neg = np.where(zone < 0.0, self.neg_count + 1.0, 0.0)
-            touch = (z == 0) & ((zone > 0.0) | (neg >= NEGATIVE_SAMPLES))
-            z_new = np.where(lift, 0, np.where(touch, 1, z)).astype(np.uint8)
-            z_new = np.where(self.warm, self.z_warm, z_new).astype(np.uint8)
-            upd = en & ~self.warm
-            # adapt: air level in the air, amplitude in contact
-            a_b = np.minimum(dphi / (BASELINE_SPOKES * self.period), 1.0)
-            air = upd & (z_new == 0) & in_band
-            self.b = np.where(air, self.b + a_b * (cur - self.b), self.b)
-            ay = np.abs(y)
-            step = _QSTEP * np.maximum(self.amp, th)
-            amp_new = self.amp + np.where(
-                ay > self.amp, step * AMPLITUDE_QUANTILE, -step * (1.0 - AMPLITUDE_QUANTILE)
-            )
-            self.amp = np.where(upd & (z_new == 1) & (dphi > 0.0), amp_new, self.amp)
-            self.z = np.where(en, z_new, self.z).astype(np.uint8)
-            self.last_zone = np.where(en & ~in_band, zone, self.last_zone)
-            self.band_rad = np.where(en, band_rad, self.band_rad)
-            self.neg_count = np.where(en, neg, self.neg_count)
-            self.low = np.where(en & ~(in_band & ~from_below), deep, self.low)
-            self.low = np.where(en & from_below, 0.0, self.low)
-            self.pos_prev = np.where(en, pos, self.pos_prev)
-            self.cur_prev = np.where(en, cur, self.cur_prev)
-            self.map.step(
-                pos,
-                dphi,
-                self.direction,
-                self.direction * cur,
-                sigma,
-                self.amp,
-                self.direction * self.b,
-                en,
-                ~self.warm,
-            )
-            lab, decisive = self.map.predict()
-            use = self.map.reliable & decisive
-            z_pub = np.where(use, lab, np.where(self.warm, self.z_warm, self.z))
-            # a stalled or jammed wheel (not turning, current above the band): contact
-            jam = (dphi <= 0.0) & (zone > 0.0) & ~self.warm
-            z_pub = np.where(jam, 1, z_pub)
-            self.z_pub = np.where(en, z_pub, self.z_pub).astype(np.uint8)
+            for i in wheels:
+                if not en[i]:
+                    continue
+                zp = self.z_warm[i] if warm[i] else self.z[i]
+                if pmap.usable(i):
+                    zp = pmap.label(i)
+                    if not warm[i]:
+                        # the state machine adopts the map's belief (so it cannot be held in
+                        # contact while the map knows the wheel is in the air), and the air
+                        # level follows the current wherever the map says air
+                        self.z[i] = zp
+                        if zp == 0 and not followed[i] and dphi[i] > 0.0:
+                            b = self.b[i]
+                            self.b[i] = b + min(dphi[i] / a_b_rad, 1.0) * (cur[i] - b)
+                # a stalled or jammed wheel (not turning, current above the band): contact
+                if dphi[i] <= 0.0 and zones[i] > 0.0 and not warm[i]:
+                    zp = 1
+                self.z_pub[i] = zp
             contact[k] = self.z_pub
-            prob[k] = self.z_pub
-            filt[k] = self.direction * y + self.b
-            free[k] = self.b
-            cont[k] = self.b + self.direction * self.amp
-        return StreamOutput(contact, prob, filt, free, cont)
+        return StreamOutput(contact, contact.astype(np.float64), filt, free, cont)
 
     def flush(self) -> StreamOutput:
         """Nothing is held (delay 0)."""

@@ -12,7 +12,13 @@ machine (:func:`classify_template`), relative to the air level: the air is the b
 a standing spoke is above or below it; a short band crossed from above to below is the foot
 upright (contact). A label is *decisive* where the template could have told contact from air:
 contact bins, and air bins whose band is narrow against the template's own excursion; a
-template without structure beyond its noise is a wheel in the air.
+template without structure beyond its noise is a wheel in the air. The air level of the
+template is its median over its own air bins; if the per-sample air level leaves too few of
+them (it follows the decisions and may have locked off the air), the level of the template's
+longest flat stretch (:func:`flat_level`), if it is longer than a contact curve can stay in a
+band, else the template's median. A stance whose negative end is within the band (noise, or
+the load taken over by the other wheels) is closed by a change-of-mean test after the upright
+(:func:`classify_template`).
 
 Reliability is a sequential test of the template against each new sample (a one-sided CUSUM of
 the normalised squared prediction error ``e^2 / s^2``, ``s^2`` the noise variance of the sample
@@ -23,16 +29,20 @@ terrain, a reversal) the test alarms and the map is not used until it has again 
 current for ``RELEARN_SPOKES`` spoke periods turned.
 
 Forgetting is per spoke period turned, not per second: speed does not matter, and a wheel that
-does not turn changes nothing (it is neither tested nor learnt). Reversing walks the same bins,
-in the other order; ``x`` changes shape, so the test alarms and the template is relearnt. Every
+does not turn changes nothing (it is neither tested nor learnt). Reversing walks the same bins
+in the other order, and ``x`` has another shape: each wheel keeps one template per direction of
+rotation; on a reversal the other one is used and its fit is tested anew. Every
 constant is relative to the recording's own noise, amplitude or spoke period.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import TypeAlias
 
 import numpy as np
+import numpy.typing as npt
 
 __all__ = [
     "AIR_FRACTION",
@@ -50,6 +60,7 @@ __all__ = [
     "RELEARN_SPOKES",
     "PhaseMap",
     "classify_template",
+    "flat_level",
 ]
 
 BINS = 96
@@ -88,6 +99,19 @@ REFRESH_PER_SPOKE = 4
 """The template is re-classified this many times per spoke period turned (one wheel a tick)."""
 
 
+def _rotation(b: int) -> tuple[np.ndarray, np.ndarray]:
+    # index arrays of the circular neighbours (cached per bin count)
+    got = _NEIGHBOURS.get(b)
+    if got is None:
+        idx = np.arange(b)
+        got = ((idx - 1) % b, (idx + 1) % b)
+        _NEIGHBOURS[b] = got
+    return got
+
+
+_NEIGHBOURS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
 def classify_template(
     template: np.ndarray,
     threshold: np.ndarray,
@@ -98,43 +122,116 @@ def classify_template(
 
     ``template[j] > threshold[j]`` is above the band, ``< -threshold[j]`` below it. Contact is
     out of the band, plus every band run no longer than ``crossing_scale_bins`` times the run's
-    largest threshold (the angle the contact curve needs to cross the band) that is entered
+    median threshold (the angle the contact curve needs to cross the band) that is entered
     from above and left below (the foot upright) or entered and left on the same side (a dip
-    that does not cross). Other band runs are air (a run entered from below and left above is
-    a liftoff followed by a touchdown: the short gap of a synchronous gait). Out-of-band runs of
+    that does not cross). A run entered and left above that is not short but falls below the
+    air level (``template < 0``, the foot upright) is a stance whose negative end is within the
+    band: contact up to the most likely change of mean back to the air level after the upright,
+    if that change is significant (the mean of the bins before it below ``-th / sqrt(bins)``),
+    air after it. Other band runs are air (a run entered from below and left above is a
+    liftoff followed by a touchdown: the short gap of a synchronous gait). Out-of-band runs of
     a single bin are outliers (a stance spans many bins). The bins are circular.
     """
-    zone = (template > threshold).astype(np.int64) - (template < -threshold)
+    b = int(template.size)
+    zone = (template > threshold).astype(np.int8) - (template < -threshold).astype(np.int8)
     # isolated single out-of-band bins are outliers
-    ext = np.concatenate((zone[-1:], zone, zone[:1]))
-    lone = (zone != 0) & (ext[:-2] != zone) & (ext[2:] != zone)
+    prev, nxt = _rotation(b)
+    lone = (zone != 0) & (zone[prev] != zone) & (zone[nxt] != zone)
     zone[lone] = 0
-    b = zone.size
     out: np.ndarray = (zone != 0).astype(np.uint8)
     nz = np.flatnonzero(zone)
     if nz.size == 0 or nz.size == b:
         return out
+    # band runs, circularly: scanned from the first out-of-band bin
     shift = int(nz[0])
-    z = np.concatenate((zone[shift:], zone[:shift]))
-    th = np.concatenate((threshold[shift:], threshold[:shift]))
-    o = np.concatenate((out[shift:], out[:shift]))
-    band = (z == 0).astype(np.int8)
-    edges = np.diff(np.concatenate(([0], band, [0])))
-    starts = np.flatnonzero(edges == 1)
-    stops = np.flatnonzero(edges == -1)
-    if starts.size:
-        # the largest threshold of each band run [start, stop) (stop < b: zone[0] is out of it)
-        bounds = np.empty(2 * starts.size, dtype=np.int64)
-        bounds[0::2] = starts
-        bounds[1::2] = stops
-        th_max = np.maximum.reduceat(th, bounds[bounds < b])[0::2][: starts.size]
-        before = z[starts - 1]
-        after = z[stops % b]
-        short = (stops - starts) <= crossing_scale_bins * th_max
-        fill = short & (((before > 0) & (after < 0)) | (before == after))
-        for a, e in zip(starts[fill], stops[fill], strict=True):
-            o[a:e] = 1
-    return np.concatenate((o[b - shift :], o[: b - shift]))
+    band = np.concatenate((zone[shift:], zone[:shift])) == 0
+    edges = np.flatnonzero(np.diff(band.view(np.int8))) + 1
+    if edges.size == 0:
+        return out
+    zl = zone.tolist()
+    tl = threshold.tolist()
+    cuts = edges.tolist()
+    if len(cuts) % 2:
+        cuts.append(b)  # the last run reaches the end of the rotated sequence
+    xl = template.tolist()
+
+    def fill(start: int, stop: int) -> None:
+        # bins [start, stop) circularly, 0 <= start < 2 b
+        for j in range(start, stop):
+            out[j % b] = 1
+
+    for r in range(0, len(cuts), 2):
+        a = cuts[r] + shift
+        e = cuts[r + 1] + shift  # the run is [a, e) circularly; bins a - 1 and e are out of it
+        before = zl[(a - 1) % b]
+        after = zl[e % b]
+        if not ((before > 0 and after < 0) or before == after):
+            continue
+        # the run's typical band half-width (its median: the bins at a step's edge mix both
+        # levels and have a large variance, so its largest is not representative)
+        run_th = sorted(tl[j % b] for j in range(a, e))
+        th_run = run_th[len(run_th) // 2]
+        stop = -1
+        if before > 0 and after > 0:
+            # entered and left above: if the template falls through the air level in it (the
+            # foot upright), the stance goes on while the current is below the air level (the
+            # body falls forward), however shallow against the band (noise, or load taken over
+            # by other wheels); its liftoff is the step back up to the air level: the most
+            # likely change of mean from below the air level to it (the largest -S / sqrt(k),
+            # S the sum of the first k bins after the upright), if significant (the mean of
+            # those k bins below the band narrowed by averaging, th / sqrt(k)); the rest of the
+            # run is air
+            up = next((j for j in range(a, e) if xl[j % b] < 0.0), -1)
+            if up >= 0:
+                best = th_run
+                total = 0.0
+                for j in range(up, e):
+                    total += xl[j % b]
+                    score = -total / math.sqrt(j - up + 1)
+                    if score > best:
+                        best = score
+                        stop = j + 1
+        if stop >= 0:
+            fill(a, stop)
+        elif e - a <= crossing_scale_bins * th_run:
+            fill(a, e)
+    return out
+
+
+def flat_level(template: np.ndarray, threshold: np.ndarray, *, min_bins: float) -> float | None:
+    """The level of the template's longest flat stretch, if it is longer than ``min_bins``.
+
+    A candidate level is every bin's value; its stretch is the longest circular run of bins
+    within ``threshold`` of it. The air is the level the current returns to between stances
+    and holds for longer than a contact curve can stay in a band (which it crosses within the
+    crossing angle), so the longest such run, if longer than that (``min_bins``), is the air;
+    its level is the median of the template over the run. None if no run is long enough (a
+    gait without air, e.g. synchronous).
+    """
+    b = int(template.size)
+    inside = np.abs(template[None, :] - template[:, None]) <= threshold[None, :]
+    twice = np.concatenate((inside, inside), axis=1)
+    count = np.cumsum(twice, axis=1)
+    reset = np.maximum.accumulate(np.where(twice, 0, count), axis=1)
+    run = count - reset
+    end = np.unravel_index(int(np.argmax(run)), run.shape)
+    length = min(int(run[end]), b)
+    if length <= min_bins:
+        return None
+    stop = int(end[1]) + 1
+    idx = np.arange(stop - length, stop) % b
+    return _median(template[idx])
+
+
+def _median(values: np.ndarray) -> float:
+    # np.median's value, without its overhead on small arrays
+    s = np.sort(values)
+    h = s.size // 2
+    return float(s[h]) if s.size % 2 else 0.5 * (float(s[h - 1]) + float(s[h]))
+
+
+_Values: TypeAlias = Sequence[float] | npt.NDArray[np.floating]
+_Flags: TypeAlias = Sequence[bool] | npt.NDArray[np.bool_]
 
 
 class PhaseMap:
@@ -150,27 +247,29 @@ class PhaseMap:
         self.period = 2.0 * math.pi / spoke_count
         self.bin_rad = self.period / bins
         self._decay_per_rad = 1.0 / (MAP_MEMORY_SPOKES * self.period)
-        # per-bin state as nested lists: the per-sample loop reads and writes single elements
-        self._mu = [[0.0] * bins for _ in range(motors)]
-        self._w = [[0.0] * bins for _ in range(motors)]
-        self._w2 = [[0.0] * bins for _ in range(motors)]
-        self._var = [[0.0] * bins for _ in range(motors)]
-        self._stamp = [[0.0] * bins for _ in range(motors)]
-        self._th = [[0.0] * bins for _ in range(motors)]
-        self.labels = np.zeros((motors, bins), dtype=np.uint8)
-        self.decisive = np.zeros((motors, bins), dtype=bool)
-        self.level = np.zeros(motors)
-        self.offset = np.zeros(motors)
-        self.turned = np.zeros(motors)
-        self.level_ok = np.zeros(motors, dtype=bool)
-        self.known = np.zeros(motors, dtype=bool)
-        self.cusum = np.zeros(motors)
-        self.fitted_rad = np.zeros(motors)
-        self.since_refresh = np.zeros(motors)
-        self.order_dir = np.ones(motors)
-        self.started = np.zeros(motors, dtype=bool)
-        self.bin_prev = np.zeros(motors, dtype=np.int64)
-        self._rows = np.arange(motors)
+        self._sin_pin = math.sin(math.pi / spoke_count)
+        # per-wheel and per-bin state as (nested) lists: the per-sample loop is scalar
+        self._mu = [[0.0] * bins for _ in range(2 * motors)]
+        self._w = [[0.0] * bins for _ in range(2 * motors)]
+        self._w2 = [[0.0] * bins for _ in range(2 * motors)]
+        self._var = [[0.0] * bins for _ in range(2 * motors)]
+        self._stamp = [[0.0] * bins for _ in range(2 * motors)]
+        self._th = [[0.0] * bins for _ in range(2 * motors)]
+        # templates per wheel and direction of rotation (slot 2 i forwards, 2 i + 1 backwards)
+        self._slot = [2 * i for i in range(motors)]
+        self._labels = [[0] * bins for _ in range(motors)]
+        self._decisive = [[False] * bins for _ in range(motors)]
+        self._level = [0.0] * motors
+        self._offset = [0.0] * motors
+        self._turned = [0.0] * motors
+        self._level_ok = [False] * motors
+        self._known = [False] * motors
+        self._cusum = [0.0] * motors
+        self._fitted = [0.0] * motors
+        self._since = [0.0] * motors
+        self._order_dir = [1.0] * motors
+        self._started = [False] * motors
+        self._bin_prev = [0] * motors
 
     def bin_of(self, position_rad: np.ndarray) -> np.ndarray:
         """Bin index of each wheel's encoder angle."""
@@ -181,34 +280,67 @@ class PhaseMap:
     @property
     def mean(self) -> np.ndarray:
         """The templates, shape ``(motors, bins)`` (a copy)."""
-        return np.array(self._mu)
+        return np.array([self._mu[j] for j in self._slot])
 
     @property
     def weight(self) -> np.ndarray:
         """The bins' weights (one full visit weighs 1) as last updated (a copy)."""
-        return np.array(self._w)
+        return np.array([self._w[j] for j in self._slot])
+
+    @property
+    def labels(self) -> np.ndarray:
+        """The templates' contact labels, shape ``(motors, bins)`` (a copy)."""
+        return np.array(self._labels, dtype=np.uint8)
+
+    @property
+    def decisive(self) -> np.ndarray:
+        """Where the labels are decisive, shape ``(motors, bins)`` (a copy)."""
+        return np.array(self._decisive, dtype=bool)
+
+    @property
+    def level(self) -> np.ndarray:
+        """Each template's air level (direction-normalised current)."""
+        return np.array(self._level)
+
+    @property
+    def known(self) -> np.ndarray:
+        """Wheels whose every bin has been visited enough to be classified."""
+        return np.array(self._known, dtype=bool)
 
     @property
     def reliable(self) -> np.ndarray:
         """Wheels whose map is known and has fitted the current for ``RELEARN_SPOKES``."""
-        return self.known & (self.fitted_rad >= RELEARN_SPOKES * self.period)
+        return np.array([self._reliable(i) for i in range(self.m)], dtype=bool)
+
+    def _reliable(self, i: int) -> bool:
+        return self._known[i] and self._fitted[i] >= RELEARN_SPOKES * self.period
 
     def predict(self) -> tuple[np.ndarray, np.ndarray]:
         """The map's label at each wheel's angle of the last step, and whether it is decisive."""
-        j = self.bin_prev
-        return self.labels[self._rows, j], self.decisive[self._rows, j]
+        j = self._bin_prev
+        lab = [self._labels[i][j[i]] for i in range(self.m)]
+        dec = [self._decisive[i][j[i]] for i in range(self.m)]
+        return np.array(lab, dtype=np.uint8), np.array(dec, dtype=bool)
+
+    def usable(self, i: int) -> bool:
+        """Whether wheel ``i``'s map is reliable and decisive at its angle of the last step."""
+        return self._decisive[i][self._bin_prev[i]] and self._reliable(i)
+
+    def label(self, i: int) -> int:
+        """The map's label of wheel ``i`` at its angle of the last step."""
+        return self._labels[i][self._bin_prev[i]]
 
     def step(
         self,
-        position_rad: np.ndarray,
-        dphi_rad: np.ndarray,
-        direction: np.ndarray,
-        x: np.ndarray,
-        sigma: np.ndarray,
-        amp: np.ndarray,
-        level: np.ndarray,
-        active: np.ndarray,
-        ready: np.ndarray,
+        position_rad: _Values,
+        dphi_rad: _Values,
+        direction: _Values,
+        x: _Values,
+        sigma: _Values,
+        amp: _Values,
+        level: _Values,
+        active: _Flags,
+        ready: _Flags,
     ) -> None:
         """One sample: test the template against ``x``, then learn ``x`` into the bins swept.
 
@@ -216,70 +348,79 @@ class PhaseMap:
         ``sgn(w) b``, ``dphi_rad`` the angle turned since the previous sample (>= 0),
         ``direction`` the sign of rotation, ``sigma`` the per-sample noise, ``amp`` the contact
         amplitude, ``active`` the wheels observed and ``ready`` those whose air level and
-        amplitude are known (only they are classified).
+        amplitude are known (only they are classified). Sequences of one value per wheel.
         """
         # a scalar loop over the wheels: for six motors it is several times faster than array
         # operations on arrays of six
         bins = self.bins
         period = self.period
         rate = self._decay_per_rad
-        b_all = self.bin_of(position_rad).tolist()
         due_best = -1.0
         due_wheel = -1
         for i in range(self.m):
             if not active[i]:
                 continue
-            b_cur = int(b_all[i])
-            if not self.started[i]:
-                self.started[i] = True
-                self.bin_prev[i] = b_cur
+            p = float(position_rad[i])
+            b_cur = min(int((p % period) / period * bins), bins - 1)
+            if not self._started[i]:
+                self._started[i] = True
+                self._bin_prev[i] = b_cur
             d = float(dphi_rad[i])
             if d <= 0.0:  # not turning: nothing is tested, learnt or forgotten
-                self.bin_prev[i] = b_cur
+                self._bin_prev[i] = b_cur
                 continue
             xi = float(x[i])
             sig = float(sigma[i])
-            turned = float(self.turned[i])
+            turned = self._turned[i]
+            sgn = 1 if direction[i] >= 0.0 else -1
+            slot = 2 * i + (sgn < 0)
+            if slot != self._slot[i]:
+                # a reversal: x = sgn(w) I has another shape, so the other direction's template
+                # is used, and its fit is tested anew
+                self._slot[i] = slot
+                self._cusum[i] = 0.0
+                self._fitted[i] = 0.0
+                self._offset[i] = 0.0
+                self._known[i] = False
             # sequential test of the map against this sample (before it is learnt)
-            f = math.exp(-(turned - self._stamp[i][b_cur]) * rate)
-            w = self._w[i][b_cur] * f
-            w_sq = self._w2[i][b_cur] * f * f
+            f = math.exp(-(turned - self._stamp[slot][b_cur]) * rate)
+            w = self._w[slot][b_cur] * f
+            w_sq = self._w2[slot][b_cur] * f * f
             var_t = w_sq / (w * w) if w > 0.0 else 1.0
-            var_x = max(self._var[i][b_cur], sig * sig)
-            th = max(self._th[i][b_cur], MAP_BAND_FRACTION * float(amp[i]))
+            var_x = max(self._var[slot][b_cur], sig * sig)
+            th = max(self._th[slot][b_cur], MAP_BAND_FRACTION * float(amp[i]))
             s2 = max(var_x * (1.0 + var_t) + th * th, 1e-300)
             # a slow common offset (drift of the air level) is not a contradiction of the map
-            e = xi - self._mu[i][b_cur]
-            off = float(self.offset[i])
+            e = xi - self._mu[slot][b_cur]
+            off = self._offset[i]
             off += min(d / (OFFSET_SPOKES * period), 1.0) * (e - off)
-            self.offset[i] = off
+            self._offset[i] = off
             e -= off
-            fitted = float(self.fitted_rad[i]) + d
-            if self.known[i]:
-                cus = max(0.0, float(self.cusum[i]) + e * e / s2 - CUSUM_ALLOWANCE)
+            fitted = self._fitted[i] + d
+            if self._known[i]:
+                cus = max(0.0, self._cusum[i] + e * e / s2 - CUSUM_ALLOWANCE)
                 if cus > ALARM_LEVEL:
                     cus = 0.0
                     fitted = 0.0
-                self.cusum[i] = cus
-            self.fitted_rad[i] = fitted
+                self._cusum[i] = cus
+            self._fitted[i] = fitted
             # learn into the swept bins; forgetting per angle turned is applied lazily per bin
             turned += d
-            self.turned[i] = turned
-            sgn = 1 if direction[i] >= 0.0 else -1
-            steps = min(((b_cur - int(self.bin_prev[i])) * sgn) % bins, bins // 2)
+            self._turned[i] = turned
+            steps = min(((b_cur - self._bin_prev[i]) * sgn) % bins, bins // 2)
             if steps <= 1:
                 wt = min(d / self.bin_rad, 1.0) if steps == 0 else 1.0
-                self._learn(i, b_cur, wt, xi, turned)
+                self._learn(slot, b_cur, wt, xi, turned)
             else:
-                start = int(self.bin_prev[i])
+                start = self._bin_prev[i]
                 for k in range(1, steps + 1):
-                    self._learn(i, (start + sgn * k) % bins, 1.0, xi, turned)
-            self.bin_prev[i] = b_cur
+                    self._learn(slot, (start + sgn * k) % bins, 1.0, xi, turned)
+            self._bin_prev[i] = b_cur
             # re-classification: due every 1/REFRESH_PER_SPOKE period, at once after a reversal
-            since = float(self.since_refresh[i]) + d
-            self.since_refresh[i] = since
+            since = self._since[i] + d
+            self._since[i] = since
             if ready[i]:
-                due = math.inf if sgn != self.order_dir[i] else since - period / REFRESH_PER_SPOKE
+                due = math.inf if sgn != self._order_dir[i] else since - period / REFRESH_PER_SPOKE
                 if due >= 0.0 and due > due_best:
                     due_best = due
                     due_wheel = i
@@ -287,22 +428,22 @@ class PhaseMap:
             j = due_wheel
             self.refresh(j, float(direction[j]), float(sigma[j]), float(amp[j]), float(level[j]))
 
-    def _learn(self, i: int, j: int, wt: float, x: float, turned: float) -> None:
+    def _learn(self, slot: int, j: int, wt: float, x: float, turned: float) -> None:
         # exponentially forgotten weighted mean and variance (West 1979) of bin j, forgetting
         # applied lazily: the weights decay by the angle turned since the bin was last updated
-        stamp = self._stamp[i]
+        stamp = self._stamp[slot]
         f = math.exp(-(turned - stamp[j]) * self._decay_per_rad)
         stamp[j] = turned
-        weight = self._w[i]
+        weight = self._w[slot]
         wnew = weight[j] * f + wt
-        mu = self._mu[i]
+        mu = self._mu[slot]
         old = mu[j]
         new = old + wt * (x - old) / wnew
-        var = self._var[i]
+        var = self._var[slot]
         var[j] += wt * ((x - old) * (x - new) - var[j]) / wnew
         mu[j] = new
         weight[j] = wnew
-        w2 = self._w2[i]
+        w2 = self._w2[slot]
         w2[j] = w2[j] * f * f + wt * wt
 
     @staticmethod
@@ -314,54 +455,66 @@ class PhaseMap:
     def refresh(self, i: int, direction: float, sigma: float, amp: float, level: float) -> None:
         """Classify wheel ``i``'s template (air level ``level``) in the order of rotation."""
         band = MAP_BAND_FRACTION * amp
-        self.since_refresh[i] = 0.0
-        self.order_dir[i] = direction
-        f = np.exp(-(self.turned[i] - np.asarray(self._stamp[i])) * self._decay_per_rad)
-        w = np.asarray(self._w[i]) * f
-        w_sq = np.asarray(self._w2[i]) * f * f
-        if np.min(w) < MIN_VISITS:
-            self.known[i] = False
-            self.level_ok[i] = False
+        slot = 2 * i + (direction < 0.0)
+        self._since[i] = 0.0
+        self._order_dir[i] = direction
+        f = np.exp((np.array(self._stamp[slot]) - self._turned[i]) * self._decay_per_rad)
+        w = np.array(self._w[slot]) * f
+        w_min = float(w.min())
+        if w_min < MIN_VISITS:
+            self._known[i] = False
+            self._level_ok[i] = False
             return
-        spread = np.sqrt(np.maximum(np.asarray(self._var[i]), sigma * sigma))
+        w_sq = np.array(self._w2[slot]) * f * f
+        spread = np.sqrt(np.maximum(np.array(self._var[slot]), sigma * sigma))
         se = spread * np.sqrt(w_sq) / w
         # a [1, 2, 1] / 4 smoothing over neighbouring bins (circular): noise x sqrt(6) / 4
-        mi = np.asarray(self._mu[i])
-        ext = np.concatenate((mi[-1:], mi, mi[:1]))
-        t = (ext[:-2] + 2.0 * mi + ext[2:]) / 4.0
-        th = np.maximum(MAP_K_SIGMA * _SMOOTH_NOISE * se, band)
-        self._th[i] = th.tolist()
-        slope = max(amp, band, 1e-300) / math.sin(math.pi / self.n)
+        mi = np.array(self._mu[slot])
+        prev, nxt = _rotation(self.bins)
+        t = (mi[prev] + 2.0 * mi + mi[nxt]) / 4.0
+        th = np.maximum((MAP_K_SIGMA * _SMOOTH_NOISE) * se, band)
+        self._th[slot] = th.tolist()
+        slope = max(amp, band, 1e-300) / self._sin_pin
         scale = self.crossing_margin * 2.0 / slope / self.bin_rad
+        min_air = self.bins // AIR_LEVEL_BINS
         # no structure beyond the template's own noise: a wheel in the air, whatever the level
-        if float(np.max(t) - np.min(t)) <= 2.0 * float(np.median(th)):
-            self.labels[i] = 0
-            self.decisive[i] = float(np.min(w)) >= FLAT_VISITS
-            self.known[i] = True
-            self.level[i] = float(np.median(t))
-            self.level_ok[i] = True
+        if float(t.max() - t.min()) <= 2.0 * _median(th):
+            self._labels[i] = [0] * self.bins
+            self._decisive[i] = [w_min >= FLAT_VISITS] * self.bins
+            self._known[i] = True
+            self._level[i] = _median(t)
+            self._level_ok[i] = True
             return
         lab = self._classify(t - level, th, direction, scale)
-        air = lab == 0
-        if air.sum() < self.bins // AIR_LEVEL_BINS:
-            # no air at the per-sample level: try the template's median (a symmetric contact
-            # curve and an air phase both have their median at the air level)
-            lab2 = self._classify(t - float(np.median(t)), th, direction, scale)
-            if (lab2 == 0).sum() >= self.bins // AIR_LEVEL_BINS:
-                lab = lab2
-                air = lab == 0
+        n_air = self.bins - int(np.count_nonzero(lab))
+        if n_air < min_air:
+            # too little air at the per-sample level: noise splits the air bins if that level is
+            # off by a fraction of the band; the template's longest flat stretch, if long enough
+            # to be air and within the band of the per-sample level (a flat stretch far from it
+            # is a stance's flat end, e.g. the negative end of a synchronous gait's stance),
+            # else the template's median (a symmetric contact curve without air has its median
+            # at the air level)
+            # (longer than a contact curve can stay in the band where it is widest)
+            band_th = _median(th)
+            flat = flat_level(t, th, min_bins=scale * float(th.max()))
+            if flat is not None and abs(flat - level) > band_th:
+                flat = None
+            alt = _median(t) if flat is None else flat
+            lab2 = self._classify(t - alt, th, direction, scale)
+            n_air2 = self.bins - int(np.count_nonzero(lab2))
+            if n_air2 >= min_air:
+                lab, n_air = lab2, n_air2
         # the air level seen by the template itself (the per-sample one follows the decisions)
-        if air.sum() >= self.bins // AIR_LEVEL_BINS:
-            level = float(np.median(t[air]))
+        if n_air >= min_air:
+            level = _median(t[lab == 0])
             lab = self._classify(t - level, th, direction, scale)
-            self.level[i] = level
-            self.level_ok[i] = True
+            self._level[i] = level
+            self._level_ok[i] = True
         else:
-            self.level_ok[i] = False
-        t = t - level
+            self._level_ok[i] = False
         # an air label is decisive where a standing spoke would have shown: the band is narrow
         # against the template's own amplitude, or the template has no structure at all
-        a_t = float(np.max(np.abs(t)))
-        self.decisive[i] = (lab == 1) | (th <= AIR_FRACTION * a_t)
-        self.labels[i] = lab
-        self.known[i] = True
+        a_t = float(np.abs(t - level).max())
+        self._decisive[i] = ((lab == 1) | (th <= AIR_FRACTION * a_t)).tolist()
+        self._labels[i] = lab.tolist()
+        self._known[i] = True
