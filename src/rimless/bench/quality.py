@@ -7,6 +7,8 @@ online) runs with self-calibration, as ``rimless detect`` does without a calibra
 the rover parameters of the run (some runs have five spokes). Scores are
 :func:`rimless.evaluate.evaluate` against the simulator's ground truth where the drive is on:
 per case (gain 1) and pooled over every case and wheel (counts summed, latencies pooled).
+Issue 4's targets are checked on our detector, online, pooled over the driving cases only
+(:data:`DRIVING_CASES`: the wheel or rover moves over the ground), at each gain.
 """
 
 from __future__ import annotations
@@ -18,12 +20,20 @@ from typing import Any
 import numpy as np
 
 from rimless.bench.report import Section
+from rimless.bench.targets import QUALITY_GAINS, QUALITY_METRICS, planned_target
 from rimless.detect import METHODS, detect
 from rimless.evaluate import evaluate
 from rimless.params import load_params
 from rimless.recording import Recording
 
-__all__ = ["CURRENT_GAINS", "QUICK_DURATION_S", "QUICK_RUNS", "SUITE", "measure_quality"]
+__all__ = [
+    "CURRENT_GAINS",
+    "DRIVING_CASES",
+    "QUICK_DURATION_S",
+    "QUICK_RUNS",
+    "SUITE",
+    "measure_quality",
+]
 
 SUITE = "benchmark"
 CURRENT_GAINS = (1.0, 0.1)
@@ -31,6 +41,10 @@ QUICK_RUNS = 8
 """``--quick`` scores the first runs of the suite only ..."""
 QUICK_DURATION_S = 10.0
 """... each cut to this length, s."""
+
+DRIVING_CASES = ("rover-sync", "rover-tripod", "rover-rough", "wheel-flat", "wheel-rough")
+"""Cases whose wheels drive over the ground (the lifted rover, the test bench, the crevice and
+the wheel held at a fixed height are not driving)."""
 
 _KEYS = (
     "accuracy",
@@ -121,8 +135,25 @@ def measure_quality(*, quick: bool, progress: Callable[[str], None]) -> Section:
             "by_gain": by_gain,
             "per_case": per_case,
         }
+    driving_runs = {s.name for s in specs if s.case in DRIVING_CASES}
+    ours_driving = {
+        f"{g:g}": _score([r for r in results[g]["ours/online"] if r[0] in driving_runs])
+        for g in CURRENT_GAINS
+    }
+    targets = []
+    for gain_key in QUALITY_GAINS:
+        for metric in QUALITY_METRICS:
+            value = ours_driving[gain_key][metric]
+            targets.append(
+                planned_target(
+                    f"quality.ours_online.gain_{gain_key}.{metric}",
+                    None if value is None else float(value),
+                )
+            )
     data: dict[str, Any] = {
         "suite": SUITE,
+        "driving_cases": sorted(driving_runs),
+        "ours_online_driving": ours_driving,
         "runs": len(specs),
         "cases": [s.name for s in specs],
         "specs": [s.to_dict() for s in specs],
@@ -130,4 +161,4 @@ def measure_quality(*, quick: bool, progress: Callable[[str], None]) -> Section:
         "calibration": "self-calibration per recording (detect() without a calibration)",
         "detectors": detectors,
     }
-    return Section(name="quality", status="measured", data=data)
+    return Section(name="quality", status="measured", data=data, targets=tuple(targets))

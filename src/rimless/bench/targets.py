@@ -8,7 +8,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-__all__ = ["PLANNED", "Comparison", "Target", "planned_target", "target"]
+__all__ = [
+    "PLANNED",
+    "QUALITY_GAINS",
+    "QUALITY_METRICS",
+    "Comparison",
+    "Target",
+    "planned_target",
+    "target",
+]
 
 Comparison = Literal[">=", "<="]
 
@@ -114,8 +122,32 @@ _SPECS: dict[str, tuple[str, Comparison, float, str]] = {
     "simulator.real_time_factor": ("simulator: real-time factor, whole rover", ">=", 50.0, "x"),
 }
 
+_QUALITY: tuple[tuple[str, str, Comparison, float, str], ...] = (
+    ("accuracy", "accuracy", ">=", 0.97, ""),
+    ("f1", "F1", ">=", 0.97, ""),
+    ("touchdown_recall", "touchdown recall", ">=", 0.95, ""),
+    ("false_touchdown_rate", "false touchdowns / true", "<=", 0.05, ""),
+    ("latency_ms_median", "touchdown latency, median", "<=", 30.0, "ms"),
+    ("latency_ms_p95", "touchdown latency, p95", "<=", 60.0, "ms"),
+)
+"""Issue 4's targets for our detector, causal, pooled over the driving cases, at each gain."""
+
+QUALITY_GAINS = ("1", "0.1")
+QUALITY_METRICS = tuple(k[0] for k in _QUALITY)
+
+for _gain in QUALITY_GAINS:
+    for _key, _words, _cmp, _bound, _unit in _QUALITY:
+        _SPECS[f"quality.ours_online.gain_{_gain}.{_key}"] = (
+            f"ours (online), driving cases, gain {_gain}: {_words}",
+            _cmp,
+            _bound,
+            _unit,
+        )
+
 PLANNED: dict[str, tuple[str, ...]] = {
-    "quality": (),
+    "quality": tuple(
+        f"quality.ours_online.gain_{g}.{k[0]}" for g in QUALITY_GAINS for k in _QUALITY
+    ),
     "throughput": ("throughput.samples_per_s", "throughput.speedup_vs_loop"),
     "scaling": ("scaling.time_exponent", "scaling.memory_ratio_max"),
     "onboard": ("onboard.tick_median_us", "onboard.tick_p99_us"),
