@@ -190,13 +190,14 @@ def test_ours_state_machine_known_answer() -> None:
 
 
 def test_ours_steep_fall_to_the_air_is_liftoff() -> None:
-    # the load taken over by the other wheels: the current falls from the stance to the air
-    # level within a sample and stays there (no negative end); the air phase (109 samples,
-    # 1.09 rad) is shorter than three model crossings of the band (~1.3 rad), so only the
-    # steepness of the fall tells it from a crossing with the foot upright
+    # the load taken over by the other wheels: the current falls from the stance (the gravity
+    # term turning, 1.1 -> 0.8 A over 1 rad) to the air level within a sample and stays there
+    # (no negative end); the air phase (109 samples, 1.09 rad) is shorter than three model
+    # crossings of the band (~1.3 rad), so only the steepness of the fall tells it from a
+    # crossing with the foot upright
     dt = 0.01
     spc = 209  # samples per spoke period (2 pi / 3 rad) at 1 rad/s
-    one = np.concatenate([np.full(100, 1.1), np.full(spc - 100, 0.1)])
+    one = np.concatenate([np.linspace(1.1, 0.8, 100), np.full(spc - 100, 0.1)])
     cur = np.tile(one, 3) + np.random.default_rng(1).normal(0.0, 1e-3, 3 * spc)
     vel = np.full(cur.size, 1.0)
     pos = vel * (np.arange(cur.size, dtype=np.float64) * dt)
@@ -239,3 +240,37 @@ def test_result_shapes() -> None:
         p = res.probability[mid]
         assert np.all((p >= 0) & (p <= 1))
         assert math.isfinite(float(res.traces[mid].filtered_current_a.sum()))
+
+
+def _one_wheel(cur: np.ndarray) -> np.ndarray:
+    # one wheel, n = 3, 1 rad/s (209 samples per spoke period), drive enabled throughout
+    dt = 0.01
+    vel = np.full(cur.size, 1.0)
+    pos = vel * (np.arange(cur.size, dtype=np.float64) * dt)
+    block = StreamInput(cur[:, None], pos[:, None], vel[:, None], np.ones((cur.size, 1), bool))
+    return OursCore(PARAMS, ["01"], delta_s=dt).process(block).contact[:, 0]
+
+
+def test_ours_warmup_free_wheel_is_air_early() -> None:
+    # a free-spinning wheel from power-up: white noise around its air level, nothing turning
+    # with the angle; before the warm-up ends (one spoke period) the mean of a few samples
+    # staying within its own noise is air, from a quarter period turned on (52 samples; the
+    # first out-of-band mean of three afterwards is an excursion at 3 sigma)
+    for seed in range(3):
+        cur = 0.2 + np.random.default_rng(seed).normal(0.0, 0.05, 209)
+        z = _one_wheel(cur)
+        assert z[:50].all()  # power-up: a rover stands on its wheels
+        np.testing.assert_array_equal(z[75:209], 0)
+
+
+def test_ours_warmup_liftoff_from_below() -> None:
+    # power-up in a stance: the gravity term falls from +1 through 0 to -0.6 A over 80 samples,
+    # then the liftoff step back to the air level 0.1 A; within the warm-up the return into
+    # the band from below is the liftoff (published once the running median of the warm-up
+    # has left the stance for the air level, ten samples)
+    stance = np.linspace(1.0, -0.6, 80) + 0.1
+    cur = np.concatenate([stance, np.full(129, 0.1)])
+    cur = cur + np.random.default_rng(0).normal(0.0, 1e-3, cur.size)
+    z = _one_wheel(cur)
+    assert z[:40].all()  # contact while the stance is out of the band
+    np.testing.assert_array_equal(z[92:209], 0)

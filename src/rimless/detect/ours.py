@@ -51,7 +51,11 @@ Start-up: until the wheel has turned one spoke period with the drive enabled, ``
 known; the published decision starts at contact (a rover at power-up stands on its wheels) and
 follows provisional evidence: the mean of the last ``NEGATIVE_SAMPLES`` currents out of a band
 around the median current so far is contact; inside it for longer than the angle the contact
-curve needs to cross it, or with no structure at all (a free-spinning wheel), air. At the end
+curve needs to cross it, back into it from below after a stretch below at least that long (a
+liftoff from the stance's negative end; an inertia dip at low speed turns too little), or with
+no structure at all after a quarter period turned (a free-spinning wheel: most single samples
+within the band, or the means of ``_FLAT_MEAN`` samples within ``K_SIGMA`` of their own noise
+around the median; a contact curve turns its gravity term through the window), air. At the end
 of the warm-up ``b`` is the median over the provisional air (if a quarter of the period or
 more), else over the period. A wheel that does not turn keeps its state (the map is neither
 tested nor learnt) unless the evidence is unambiguous (a stall or jam: the residual above the
@@ -103,6 +107,7 @@ _DIRECTION_DEADBAND_RAD_S = 0.05
 _QSTEP = 0.02  # relative step of the quantile trackers (converged: +-2 % per sample)
 _MAD_TO_SIGMA = 1.4826
 _WARM_MAX = 4096
+_FLAT_MEAN = 8  # warm-up flatness test: samples averaged
 _PROVISIONAL_ROWS = 256  # warm-up evidence: median over at most this many recent samples
 
 
@@ -156,6 +161,9 @@ class OursCore:
         self.z_pub = [0] * m
         self.z_warm = [1] * m
         self.warm_in = [0.0] * m
+        self.warm_last = [0.0] * m  # sign of the last provisional excursion out of the band
+        self.warm_dir = [1.0] * m  # the direction it was seen in
+        self.warm_below = [0.0] * m  # angle turned in that excursion if below
         self._any_warm = True
 
     def _end_warmup(self, done: np.ndarray) -> None:
@@ -174,25 +182,48 @@ class OursCore:
         # warm-up evidence, starting from contact (a rover at power-up stands on its wheels):
         # the mean of the last NEGATIVE_SAMPLES currents out of a band around the median
         # current so far is contact; inside it for longer than the angle the contact curve
-        # needs to cross it, or with no structure at all (a free wheel), air
+        # needs to cross it, back in it from below (a liftoff), or with no structure at all (a
+        # free wheel), air
         # (only rows with the drives enabled: a disabled drive's current says nothing about the
         # air level; the window is the shortest enabled history among the warming wheels)
         counts = [int(c) for c, w in zip(self._warm_rows.tolist(), self.warm, strict=True) if w]
         window = min([c for c in counts if c > 0], default=1)
         rows = np.asarray(self._warm_buf[-min(window, _PROVISIONAL_ROWS) :])
-        med = np.median(rows, axis=0)
-        spread = np.quantile(np.abs(rows - med), AMPLITUDE_QUANTILE, axis=0)
+        ref = np.median(rows, axis=0)
+        d = np.asarray(self.direction)
+        spread = np.quantile(np.abs(rows - ref), AMPLITUDE_QUANTILE, axis=0)
         k = min(NEGATIVE_SAMPLES, rows.shape[0])
-        mean = rows[-k:].mean(axis=0)
+        y = d * (rows[-k:].mean(axis=0) - ref)
         th = np.maximum(K_SIGMA * sigma / math.sqrt(k), BAND_FRACTION * spread)
-        out = np.abs(mean - med) > th
-        warm_in = np.where(out, 0.0, np.asarray(self.warm_in) + dphi)
-        self.warm_in = warm_in.tolist()
+        zone = np.where(y > th, 1.0, np.where(y < -th, -1.0, 0.0))
+        out = zone != 0.0
+        # (a reversal starts afresh: the sign of an excursion is relative to the direction)
+        last = np.where(d == np.asarray(self.warm_dir), np.asarray(self.warm_last), 0.0)
+        self.warm_dir = d.tolist()
         slope = np.maximum(spread, 1e-300) / self._sin_pin
         timeout = 2.0 * th / slope
-        # no structure at all after a quarter period: most deviations inside the band
-        flat = (spread <= th) & (np.asarray(self.turned) >= 0.25 * self.period)
-        z = np.where(out, 1, np.where((warm_in > timeout) | flat, 0, np.asarray(self.z_warm)))
+        # back into the band from below after a stance's negative end (below for at least the
+        # angle the contact curve needs to cross the band: not an inertia dip at low speed)
+        below = np.where(zone < 0.0, np.asarray(self.warm_below) + dphi, 0.0)
+        below = np.where(out, below, np.asarray(self.warm_below))
+        lift = ~out & (last < 0.0) & (y > -0.5 * th) & (below >= timeout)
+        self.warm_below = np.where(lift, 0.0, below).tolist()
+        self.warm_last = np.where(out, zone, np.where(lift, 0.0, last)).tolist()
+        warm_in = np.where(out, 0.0, np.asarray(self.warm_in) + dphi)
+        self.warm_in = warm_in.tolist()
+        # no structure at all after a quarter period: most deviations inside the band, or the
+        # mean of _FLAT_MEAN samples within K_SIGMA of its own noise (a contact curve turns
+        # its gravity term through the window; a free wheel only shows noise)
+        ell = min(_FLAT_MEAN, rows.shape[0])
+        csum = np.cumsum(rows, axis=0)
+        smooth = (csum[ell - 1 :] - np.vstack([np.zeros((1, rows.shape[1])), csum[:-ell]])) / ell
+        smooth_spread = np.quantile(np.abs(smooth - ref), AMPLITUDE_QUANTILE, axis=0)
+        flat = ((spread <= th) | (smooth_spread <= K_SIGMA * sigma / math.sqrt(ell))) & (
+            np.asarray(self.turned) >= 0.25 * self.period
+        )
+        z = np.where(
+            out, 1, np.where((warm_in > timeout) | flat | lift, 0, np.asarray(self.z_warm))
+        )
         self.z_warm = [int(v) for v in z.tolist()]
 
     def _warmup(
