@@ -41,9 +41,11 @@ def stream_input(recording: Recording) -> StreamInput:
     ids = recording.motor_ids
     tr = [recording.motors[i] for i in ids]
     return StreamInput(
-        current_a=np.column_stack([t.current_a for t in tr]).astype(np.float64),
-        position_rad=np.column_stack([t.position_rad for t in tr]).astype(np.float64),
-        velocity_rad_s=np.column_stack([t.velocity_rad_s for t in tr]).astype(np.float64),
+        current_a=np.column_stack([t.current_a for t in tr]).astype(np.float64, copy=False),
+        position_rad=np.column_stack([t.position_rad for t in tr]).astype(np.float64, copy=False),
+        velocity_rad_s=np.column_stack([t.velocity_rad_s for t in tr]).astype(
+            np.float64, copy=False
+        ),
         enabled=np.column_stack([recording.observable(i) for i in ids]),
     )
 
