@@ -207,3 +207,42 @@ def test_ours_jam_at_standstill_is_contact() -> None:
     assert out[pos.size - 1] == 0  # in the air when it stops
     np.testing.assert_array_equal(out[pos.size : pos.size + hold], 0)  # stopped: state kept
     assert out[pos.size + hold + 3 :].all()  # jammed: contact
+
+
+def test_phase_map_air_found_when_level_locked_off() -> None:
+    # contact is a positive bump only (load taken over by other wheels before the foot is
+    # upright) on 40 % of the period; the per-sample air level is locked at 0.5 A above the air
+    # (the whole template is out of its band): the flat stretch over 60 % of the period is
+    # longer than a stance's negative half can be, so the map finds the air there anyway
+    spc = BINS
+    rng = np.random.default_rng(3)
+    k = np.arange(10 * spc)
+    pos = (k + 0.5) * PERIOD / spc + 0.3
+    frac = np.mod(pos, PERIOD) / PERIOD
+    z = ((frac >= 0.1) & (frac < 0.5)).astype(np.uint8)
+    cur = 0.2 + np.where(z == 1, np.sin(math.pi * (frac - 0.1) / 0.4), 0.0)
+    cur = cur + rng.normal(0.0, 0.02, k.size)
+    pm = PhaseMap(1, N, crossing_margin=3.0)
+    one = np.ones(1)
+    lab = np.zeros(k.size, dtype=np.uint8)
+    prev = pos[0]
+    for i in range(k.size):
+        dphi = abs(pos[i] - prev)
+        prev = pos[i]
+        pm.step(
+            pos[i : i + 1],
+            np.array([dphi]),
+            one,
+            cur[i : i + 1],
+            np.array([0.02]),
+            one,
+            np.array([0.7]),  # locked off the air
+            np.ones(1, dtype=bool),
+            np.ones(1, dtype=bool),
+        )
+        lab[i] = pm.predict()[0][0]
+    late = slice(6 * spc, None)
+    # the air stretch is air (the bump's shallow flanks may go either way)
+    air = (z[late] == 0) & (np.abs(frac[late] - 0.75) < 0.2)
+    assert (lab[late][air] == 0).all()
+    assert (lab[late][(z[late] == 1) & (np.abs(frac[late] - 0.3) < 0.1)] == 1).all()

@@ -50,6 +50,7 @@ __all__ = [
     "ALARM_LEVEL",
     "BINS",
     "CUSUM_ALLOWANCE",
+    "FLAT_FAR_SPAN",
     "FLAT_VISITS",
     "MAP_BAND_FRACTION",
     "MAP_K_SIGMA",
@@ -93,6 +94,10 @@ _SMOOTH_NOISE = math.sqrt(6.0) / 4.0  # noise factor of the [1, 2, 1] / 4 smooth
 OFFSET_SPOKES = 0.25
 """Memory (spoke periods turned) of the common offset between current and template that the
 fit test tolerates (drift is slow; a lost or new gravity curve changes within the period)."""
+FLAT_FAR_SPAN = 0.5
+"""A flat stretch far from the per-sample air level is the air if it spans more than this
+fraction of the spoke period: the negative end of a stance (foot upright to liftoff) spans at
+most ``pi / n``, half the period, and a gravity curve is not flat over all of it."""
 RELEARN_SPOKES = 1.0
 """After an alarm the map is used again once it has fitted for this many spoke periods."""
 REFRESH_PER_SPOKE = 4
@@ -499,6 +504,11 @@ class PhaseMap:
             flat = flat_level(t, th, min_bins=scale * float(th.max()))
             if flat is not None and abs(flat - level) > band_th:
                 flat = None
+            if flat is None:
+                # a flat stretch longer than a stance's half from the foot upright to liftoff
+                # can be (pi / n, half the spoke period) is the air wherever its level is: the
+                # per-sample level is then locked off the air (it follows the decisions)
+                flat = flat_level(t, th, min_bins=FLAT_FAR_SPAN * self.bins)
             alt = _median(t) if flat is None else flat
             lab2 = self._classify(t - alt, th, direction, scale)
             n_air2 = self.bins - int(np.count_nonzero(lab2))
