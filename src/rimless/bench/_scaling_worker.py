@@ -18,11 +18,10 @@ from rimless.bench.memory import current_rss_bytes, peak_rss_bytes, reset_peak_r
 from rimless.detect import (
     Calibration,
     ThesisBackEnd,
-    ThesisFrontEnd,
     ThesisSettings,
-    WheelCalibration,
     calibrate,
     stream_input,
+    thesis_front_end,
 )
 from rimless.io import iter_chunks
 from rimless.params import Params, load_params
@@ -47,17 +46,9 @@ def process_file(
     Returns (time steps, motors, fraction of contact decisions).
     """
     ids = head.motor_ids
-    wheels = [calibration.wheels.get(i, WheelCalibration()) for i in ids]
-    refs = np.array([calibration.angle_reference(i, head.source) or 0.0 for i in ids])
     settings = ThesisSettings()
-    front = ThesisFrontEnd(
-        params,
-        ids,
-        wheels,
-        refs,
-        settings=settings,
-        variant="physical",
-        delta_s=1.0 / head.sample_rate_hz,
+    front = thesis_front_end(
+        params, ids, calibration, head.source, sample_rate_hz=head.sample_rate_hz, settings=settings
     )
     zeros = np.zeros(len(ids))
     back = ThesisBackEnd("calculated", settings, bounds=(zeros, zeros))

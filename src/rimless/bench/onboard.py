@@ -23,12 +23,11 @@ from rimless.detect import (
     OursCore,
     StreamInput,
     ThesisBackEnd,
-    ThesisFrontEnd,
     ThesisSettings,
-    WheelCalibration,
     calibrate,
     recording_head,
     stream_input,
+    thesis_front_end,
 )
 from rimless.params import Params, load_params
 from rimless.recording import Recording
@@ -53,17 +52,14 @@ def _calculated(params: Params, recording: Recording) -> Callable[[StreamInput],
     ids = recording.motor_ids
     warm = recording_head(recording, round(ONLINE_CALIBRATION_S * recording.sample_rate_hz))
     calibration = calibrate([warm], params=params).calibration
-    wheels = [calibration.wheels.get(i, WheelCalibration()) for i in ids]
-    refs = np.array([calibration.angle_reference(i, recording.source) or 0.0 for i in ids])
     settings = ThesisSettings()
-    front = ThesisFrontEnd(
+    front = thesis_front_end(
         params,
         ids,
-        wheels,
-        refs,
+        calibration,
+        recording.source,
+        sample_rate_hz=recording.sample_rate_hz,
         settings=settings,
-        variant="physical",
-        delta_s=1.0 / recording.sample_rate_hz,
     )
     zeros = np.zeros(len(ids))
     back = ThesisBackEnd("calculated", settings, bounds=(zeros, zeros))

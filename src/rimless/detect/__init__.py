@@ -4,7 +4,14 @@ See ``docs/detection.md``. Every detector is a streaming core with explicit stat
 (:mod:`rimless.detect.stream`); :func:`detect` runs it offline or as the onboard node would.
 """
 
-from rimless.detect.api import METHODS, ONLINE_CALIBRATION_S, detect, recording_head, stream_input
+from rimless.detect.api import (
+    METHODS,
+    ONLINE_CALIBRATION_S,
+    detect,
+    recording_head,
+    stream_input,
+    thesis_front_end,
+)
 from rimless.detect.calibration import (
     Calibration,
     CalibrationResult,
@@ -60,4 +67,5 @@ __all__ = [
     "short_contact_filter",
     "spoke_deviation_rad",
     "stream_input",
+    "thesis_front_end",
 ]

@@ -13,6 +13,7 @@ recording, online at the warm-up; the rest of the calibration is then kept).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 from types import MappingProxyType
 
@@ -28,7 +29,14 @@ from rimless.errors import RimlessError
 from rimless.params import Params, load_params
 from rimless.recording import MotorTrace, Recording
 
-__all__ = ["METHODS", "ONLINE_CALIBRATION_S", "detect", "recording_head", "stream_input"]
+__all__ = [
+    "METHODS",
+    "ONLINE_CALIBRATION_S",
+    "detect",
+    "recording_head",
+    "stream_input",
+    "thesis_front_end",
+]
 
 METHODS = ("ours", "static", "calculated")
 ONLINE_CALIBRATION_S = 1.0
@@ -47,6 +55,35 @@ def stream_input(recording: Recording) -> StreamInput:
             np.float64, copy=False
         ),
         enabled=np.column_stack([recording.observable(i) for i in ids]),
+    )
+
+
+def thesis_front_end(
+    params: Params,
+    motor_ids: Sequence[str],
+    calibration: Calibration,
+    source: str,
+    *,
+    sample_rate_hz: float,
+    settings: ThesisSettings | None = None,
+    variant: str = "physical",
+) -> ThesisFrontEnd:
+    """The thesis detectors' front end (filters, calibrated model) for a known calibration.
+
+    Wheels the calibration does not name get the neutral :class:`WheelCalibration`, angle
+    references it does not know for ``source`` are 0. Pair it with a
+    :class:`~rimless.detect.ThesisBackEnd` (decision and short-contact filter).
+    """
+    wheels = [calibration.wheels.get(i, WheelCalibration()) for i in motor_ids]
+    refs = np.array([calibration.angle_reference(i, source) or 0.0 for i in motor_ids])
+    return ThesisFrontEnd(
+        params,
+        motor_ids,
+        wheels,
+        refs,
+        settings=ThesisSettings() if settings is None else settings,
+        variant=variant,
+        delta_s=1.0 / sample_rate_hz,
     )
 
 
@@ -147,12 +184,14 @@ def detect(
             elif any(calibration.angle_reference(i, recording.source) is None for i in ids):
                 found = fit(recording)
                 calibration = replace(calibration, angle_references=found.angle_references)
-            wheels = [calibration.wheels.get(i, WheelCalibration()) for i in ids]
-            refs_arr = np.array(
-                [calibration.angle_reference(i, recording.source) or 0.0 for i in ids]
-            )
-            front = ThesisFrontEnd(
-                params, ids, wheels, refs_arr, settings=settings, variant=variant, delta_s=dt
+            front = thesis_front_end(
+                params,
+                ids,
+                calibration,
+                recording.source,
+                sample_rate_hz=recording.sample_rate_hz,
+                settings=settings,
+                variant=variant,
             )
             back = ThesisBackEnd(method, settings, bounds=_no_tube(len(ids)))
             if method == "static":
@@ -160,7 +199,7 @@ def detect(
                 lo, hi = static_bounds(
                     params,
                     ids,
-                    wheels,
+                    front.wheels,
                     typical_velocity_rad_s=typical,
                     variant=variant,
                     half_width=settings.static_half_width,
@@ -170,39 +209,32 @@ def detect(
                 tube = (np.broadcast_to(lo, shape), np.broadcast_to(hi, shape))
             out = back.whole(*front.offline(block))
             delay = front.delay_samples + back.delay_samples
-        cols = {k: _columns(getattr(out, k)) for k in _TRACE_FIELDS}
-        lows = None if tube is None else _columns(tube[0])
-        highs = None if tube is None else _columns(tube[1])
-        contact = {mid: cols["contact"][j] for j, mid in enumerate(ids)}
-        prob = {mid: cols["probability"][j] for j, mid in enumerate(ids)}
-        traces = {
-            mid: DetectionTraces(
-                filtered_current_a=cols["filtered_current_a"][j],
-                free_current_a=cols["free_current_a"][j],
-                contact_current_a=cols["contact_current_a"][j],
-                static_lower_a=None if lows is None else lows[j],
-                static_upper_a=None if highs is None else highs[j],
-            )
-            for j, mid in enumerate(ids)
-        }
-        return DetectionResult(
-            method=method,
-            online=online,
-            delay_samples=delay,
-            time_s=recording.time_s,
-            contact=MappingProxyType(contact),
-            probability=MappingProxyType(prob),
-            traces=MappingProxyType(traces),
-        )
+        return _result(method, online, delay, recording, out, tube)
     if not online:
         out = _offline(core, out)
-    contact = {mid: np.ascontiguousarray(out.contact[:, j]) for j, mid in enumerate(ids)}
-    prob = {mid: np.ascontiguousarray(out.probability[:, j]) for j, mid in enumerate(ids)}
+    return _result(method, online, delay, recording, out)
+
+
+def _result(
+    method: str,
+    online: bool,
+    delay: int,
+    recording: Recording,
+    out: StreamOutput,
+    tube: tuple[np.ndarray, np.ndarray] | None = None,
+) -> DetectionResult:
+    """The per-wheel result from ``(rows, motors)`` outputs (and the Static tube, if any)."""
+    ids = recording.motor_ids
+    cols = {k: _columns(getattr(out, k)) for k in _TRACE_FIELDS}
+    lows = None if tube is None else _columns(tube[0])
+    highs = None if tube is None else _columns(tube[1])
     traces = {
         mid: DetectionTraces(
-            filtered_current_a=np.ascontiguousarray(out.filtered_current_a[:, j]),
-            free_current_a=np.ascontiguousarray(out.free_current_a[:, j]),
-            contact_current_a=np.ascontiguousarray(out.contact_current_a[:, j]),
+            filtered_current_a=cols["filtered_current_a"][j],
+            free_current_a=cols["free_current_a"][j],
+            contact_current_a=cols["contact_current_a"][j],
+            static_lower_a=None if lows is None else lows[j],
+            static_upper_a=None if highs is None else highs[j],
         )
         for j, mid in enumerate(ids)
     }
@@ -211,8 +243,8 @@ def detect(
         online=online,
         delay_samples=delay,
         time_s=recording.time_s,
-        contact=MappingProxyType(contact),
-        probability=MappingProxyType(prob),
+        contact=MappingProxyType({mid: cols["contact"][j] for j, mid in enumerate(ids)}),
+        probability=MappingProxyType({mid: cols["probability"][j] for j, mid in enumerate(ids)}),
         traces=MappingProxyType(traces),
     )
 
