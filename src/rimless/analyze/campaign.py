@@ -32,7 +32,7 @@ import numpy as np
 
 from rimless.analyze.config import AnalyzeConfig, FileJob
 from rimless.analyze.executors import iter_outcomes
-from rimless.analyze.job import FileOutcome, MetricValue
+from rimless.analyze.job import TABLE_METRICS, FileOutcome, MetricValue
 from rimless.analyze.labels import labels_for
 from rimless.errors import OutputExistsError, RimlessError
 
@@ -474,20 +474,7 @@ def run_campaign(
                 f"detectors: {escape(', '.join(labels))}; analysis took {elapsed:.1f} s.</p>\n"
             )
             if result_pooled:
-                cols = (
-                    "detector",
-                    "files",
-                    "accuracy",
-                    "f1",
-                    "balanced_accuracy",
-                    "precision",
-                    "recall",
-                    "iou",
-                    "touchdown_recall",
-                    "false_touchdown_rate",
-                    "latency_ms_median",
-                    "latency_ms_p95",
-                )
+                cols = ("detector", "files", *TABLE_METRICS)
                 table = MetricTable(
                     columns=cols,
                     rows=tuple(

@@ -19,7 +19,7 @@ from rimless.analyze.config import AnalyzeConfig, FileJob
 from rimless.errors import RimlessError
 from rimless.recording import Recording
 
-__all__ = ["FileOutcome", "MetricRecord", "analyze_file", "analyze_recording"]
+__all__ = ["TABLE_METRICS", "FileOutcome", "MetricRecord", "analyze_file", "analyze_recording"]
 
 MetricValue = float | int | None
 
@@ -238,7 +238,7 @@ def analyze_recording(recording: Recording, job: FileJob, config: AnalyzeConfig)
     )
 
 
-_TABLE_METRICS = (
+TABLE_METRICS = (
     "accuracy",
     "f1",
     "balanced_accuracy",
@@ -250,6 +250,7 @@ _TABLE_METRICS = (
     "latency_ms_median",
     "latency_ms_p95",
 )
+"""The metrics the report's tables show, in their order."""
 
 
 def _metrics_table(records: list[MetricRecord]) -> Any:
@@ -258,13 +259,13 @@ def _metrics_table(records: list[MetricRecord]) -> Any:
     rows = []
     for r in records:
         cells: list[str | int | float | None] = [r.detector, r.wheel]
-        for m in _TABLE_METRICS:
+        for m in TABLE_METRICS:
             v = r.values.get(m)
             cells.append(None if v is None else (float(v) if isinstance(v, float) else v))
         cells.append(r.values.get("touchdowns_true"))
         rows.append(tuple(cells))
     return MetricTable(
-        columns=("detector", "wheel", *_TABLE_METRICS, "touchdowns"), rows=tuple(rows)
+        columns=("detector", "wheel", *TABLE_METRICS, "touchdowns"), rows=tuple(rows)
     )
 
 
