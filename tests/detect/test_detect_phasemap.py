@@ -6,7 +6,13 @@ import math
 
 import numpy as np
 
-from rimless.detect.phasemap import BINS, PhaseMap, classify_template, flat_level
+from rimless.detect.phasemap import (
+    BINS,
+    PhaseMap,
+    classify_template,
+    flat_level,
+    low_flat_level,
+)
 
 N = 3
 PERIOD = 2.0 * math.pi / N
@@ -246,3 +252,55 @@ def test_phase_map_air_found_when_level_locked_off() -> None:
     air = (z[late] == 0) & (np.abs(frac[late] - 0.75) < 0.2)
     assert (lab[late][air] == 0).all()
     assert (lab[late][(z[late] == 1) & (np.abs(frac[late] - 0.3) < 0.1)] == 1).all()
+
+
+def _learnt(cur_of_frac: np.ndarray, *, level: float) -> PhaseMap:
+    # one wheel, one sample per bin for ten spoke periods, noise 0.02
+    spc = BINS
+    rng = np.random.default_rng(4)
+    k = np.arange(10 * spc)
+    pos = (k + 0.5) * PERIOD / spc
+    cur = np.tile(cur_of_frac, 10) + rng.normal(0.0, 0.02, k.size)
+    pm = PhaseMap(1, N, crossing_margin=3.0)
+    one = np.ones(1)
+    prev = pos[0]
+    for i in range(k.size):
+        dphi = abs(pos[i] - prev)
+        prev = pos[i]
+        pm.step(
+            pos[i : i + 1],
+            np.array([dphi]),
+            one,
+            cur[i : i + 1],
+            np.array([0.02]),
+            one,
+            np.array([level]),
+            np.ones(1, dtype=bool),
+            np.ones(1, dtype=bool),
+        )
+    return pm
+
+
+def test_phase_map_low_flat_level() -> None:
+    frac = (np.arange(BINS) + 0.5) / BINS
+    # a positive bump on 60 % of the period and the air 0.05 on the rest: the flat bottom
+    bump = np.where(frac < 0.6, 0.05 + np.sin(math.pi * frac / 0.6), 0.05)
+    pm = _learnt(bump, level=0.6)
+    flat = pm.low_flat_level(0, min_fraction=0.25)
+    assert flat is not None
+    assert abs(flat - 0.05) < 0.02
+    assert pm.low_flat_level(0, min_fraction=0.5) is None  # the air is shorter than that
+    # the same shape below zero current: the load driving the wheel, not the air
+    th = np.full(BINS, 0.1)
+    assert low_flat_level(bump - 0.1, th, min_bins=0.25 * BINS) is None
+    got = low_flat_level(bump, th, min_bins=0.25 * BINS)
+    assert got is not None
+    assert abs(got - 0.05) < 1e-9
+    # always in contact (synchronous gait): the gravity curve falls through the air level to
+    # the stance's negative end, shallow where the other wheels share the load (a band-wide
+    # stretch of a third of the period), then the next spoke's touchdown; that bottom is the
+    # tail of a ramp, not flat
+    ramp = np.where(frac < 0.5, 1.0 - 2.0 * frac, -0.3 * (frac - 0.5) / 0.5)
+    pm = _learnt(ramp, level=0.0)
+    assert pm.low_flat_level(0, min_fraction=0.25) is None
+    assert flat_level(pm.mean[0], np.full(BINS, 0.1), min_bins=0.25 * BINS) is not None

@@ -274,3 +274,22 @@ def test_ours_warmup_liftoff_from_below() -> None:
     z = _one_wheel(cur)
     assert z[:40].all()  # contact while the stance is out of the band
     np.testing.assert_array_equal(z[92:209], 0)
+
+
+def test_ours_air_level_unlocks_from_a_contact_warmup() -> None:
+    # n = 3 at 1 rad/s (209 samples per spoke period); the contact current is a positive bump
+    # only (the load moves to the other wheels before the foot is upright) on 60 % of the
+    # period, the air 0.05 A on the rest; power-up in a stance that lasts the whole first spoke
+    # period, so the warm-up median puts the air level on the bump, where the air phases look
+    # "below the band" (contact) and the level never follows them. The template's flat bottom,
+    # 40 % of the period long and well below that level, moves the level there.
+    spc = 209
+    frac = np.arange(spc) / spc
+    bump = np.where(frac < 0.6, 0.05 + np.sin(np.pi * frac / 0.6), 0.05)
+    truth = np.tile(frac < 0.6, 14)
+    cur = np.concatenate([0.05 + 0.8 + 0.2 * np.sin(2 * np.pi * frac), np.tile(bump, 13)])
+    cur = cur + np.random.default_rng(2).normal(0.0, 0.01, cur.size)
+    z = _one_wheel(cur)
+    late = slice(10 * spc, None)
+    inner = np.tile((np.abs(frac - 0.3) < 0.25) | (np.abs(frac - 0.8) < 0.15), 14)[late]
+    np.testing.assert_array_equal(z[late][inner], truth[late][inner])

@@ -47,6 +47,19 @@ structure beyond its own noise is a wheel in the air. Where the map is published
 machine adopts its decision, and the air level ``b`` follows the current wherever the map says
 air (so neither can lock off the air while the machine is held in contact).
 
+Unlocking the air level: ``b`` only follows the current in published air inside the band, so a
+level set too high (the warm-up period was all contact, e.g. a positive contact bump without a
+negative end on a tripod gait) sees the real air phases as "below the band" = contact and never
+moves. Once per spoke period turned, if less than ``UNLOCK_AIR`` of it was published as air, the
+template's flat bottom (:meth:`PhaseMap.low_flat_level`: longer than ``LOW_FLAT_FRACTION`` of the
+period, at the template's minimum, without a trend along it) more than the band below ``b`` is
+taken as the air and ``b`` moves there. A wheel that never leaves the ground has no such stretch:
+its current follows the gravity curve (a ramp through the air level). The flat bottom must also
+be above zero direction-normalised current (in the air the drive supplies the friction torque,
+``sgn(w) I > 0``; a flat stretch below zero is the load driving the wheel, a stance's negative
+end with the other wheels sharing the load). A recording whose current sensor has a negative
+offset larger than the air current is not unlocked (the old behaviour).
+
 Start-up: until the wheel has turned one spoke period with the drive enabled, ``b`` is not
 known; the published decision starts at contact (a rover at power-up stands on its wheels) and
 follows provisional evidence: the mean of the last ``NEGATIVE_SAMPLES`` currents out of a band
@@ -84,6 +97,7 @@ __all__ = [
     "K_SIGMA",
     "MAX_MEAN",
     "NEGATIVE_SAMPLES",
+    "UNLOCK_AIR",
     "OursCore",
 ]
 
@@ -103,6 +117,9 @@ BASELINE_SPOKES = 1.0
 """Memory of the air level, spoke periods turned."""
 DEEP_FACTOR = 1.0
 """A liftoff from below needs the stance to have reached -DEEP_FACTOR th."""
+UNLOCK_AIR = 0.1
+"""The air level is only unlocked if less than this fraction of the last spoke period turned was
+published as air (the state machine has lost the air)."""
 _DIRECTION_DEADBAND_RAD_S = 0.05
 _QSTEP = 0.02  # relative step of the quantile trackers (converged: +-2 % per sample)
 _MAD_TO_SIGMA = 1.4826
@@ -165,6 +182,8 @@ class OursCore:
         self.warm_dir = [1.0] * m  # the direction it was seen in
         self.warm_below = [0.0] * m  # angle turned in that excursion if below
         self._any_warm = True
+        self.unlock_rad = [0.0] * m  # angle turned since the air level was last checked
+        self.unlock_air = [0.0] * m  # angle turned in published air since then
 
     def _end_warmup(self, done: np.ndarray) -> None:
         rows = np.asarray(self._warm_buf)
@@ -414,8 +433,44 @@ class OursCore:
                 if dphi[i] <= 0.0 and zones[i] > 0.0 and not warm[i]:
                     zp = 1
                 self.z_pub[i] = zp
+            self._unlock(dphi)
             contact[k] = self.z_pub
         return StreamOutput(contact, contact.astype(np.float64), filt, free, cont)
+
+    def _unlock(self, dphi: list[float]) -> None:
+        # once per spoke period turned (one wheel a tick, only if less than UNLOCK_AIR of that
+        # period was published as air): a flat bottom of the gait-phase template longer than
+        # LOW_FLAT_FRACTION of the period and more than the band below the air level is the air
+        # the level has locked off (a contact bump without a negative end that filled the
+        # warm-up period: the air phases look "below the band" = contact, so the level never
+        # follows them); a wheel that never leaves the ground has no long flat bottom (its
+        # current follows the gravity curve: PhaseMap.low_flat_level rejects a ramp)
+        due = -1
+        for i, dp in enumerate(dphi):
+            if self.warm[i] or dp <= 0.0:
+                continue
+            self.unlock_rad[i] += dp
+            if self.z_pub[i] == 0:
+                self.unlock_air[i] += dp
+            if self.unlock_rad[i] >= self.period and (
+                due < 0 or self.unlock_rad[i] > self.unlock_rad[due]
+            ):
+                due = i
+        if due < 0:
+            return
+        i = due
+        self.unlock_rad[i] = 0.0
+        air = self.unlock_air[i]
+        self.unlock_air[i] = 0.0
+        if air >= UNLOCK_AIR * self.period:
+            return
+        flat = self.map.low_flat_level(i)
+        if flat is None:
+            return
+        d = self.direction[i]
+        th = BAND_FRACTION * self.amp[i]
+        if flat < d * self.b[i] - th:
+            self.b[i] = d * flat
 
     def flush(self) -> StreamOutput:
         """Nothing is held (delay 0)."""

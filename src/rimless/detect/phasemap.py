@@ -18,7 +18,10 @@ them (it follows the decisions and may have locked off the air), the level of th
 longest flat stretch (:func:`flat_level`), if it is longer than a contact curve can stay in a
 band, else the template's median. A stance whose negative end is within the band (noise, or
 the load taken over by the other wheels) is closed by a change-of-mean test after the upright
-(:func:`classify_template`).
+(:func:`classify_template`). :meth:`PhaseMap.low_flat_level` is the template's longest flat
+stretch if it is the template's bottom and has no trend along it (the air phases of a wheel that
+leaves the ground; the tail of a gravity curve's descent is a ramp): ``ours`` moves a per-sample
+air level locked above the air there.
 
 Reliability is a sequential test of the template against each new sample (a one-sided CUSUM of
 the normalised squared prediction error ``e^2 / s^2``, ``s^2`` the noise variance of the sample
@@ -52,6 +55,7 @@ __all__ = [
     "CUSUM_ALLOWANCE",
     "FLAT_FAR_SPAN",
     "FLAT_VISITS",
+    "LOW_FLAT_FRACTION",
     "MAP_BAND_FRACTION",
     "MAP_K_SIGMA",
     "MAP_MEMORY_SPOKES",
@@ -62,6 +66,7 @@ __all__ = [
     "PhaseMap",
     "classify_template",
     "flat_level",
+    "low_flat_level",
 ]
 
 BINS = 96
@@ -98,6 +103,9 @@ FLAT_FAR_SPAN = 0.5
 """A flat stretch far from the per-sample air level is the air if it spans more than this
 fraction of the spoke period: the negative end of a stance (foot upright to liftoff) spans at
 most ``pi / n``, half the period, and a gravity curve is not flat over all of it."""
+LOW_FLAT_FRACTION = 0.25
+"""A flat bottom of the template (:func:`low_flat_level`) is the air if it spans more than this
+fraction of the spoke period."""
 RELEARN_SPOKES = 1.0
 """After an alarm the map is used again once it has fitted for this many spoke periods."""
 REFRESH_PER_SPOKE = 4
@@ -213,6 +221,12 @@ def flat_level(template: np.ndarray, threshold: np.ndarray, *, min_bins: float) 
     its level is the median of the template over the run. None if no run is long enough (a
     gait without air, e.g. synchronous).
     """
+    run = _flat_run(template, threshold, min_bins=min_bins)
+    return None if run is None else _median(template[run])
+
+
+def _flat_run(template: np.ndarray, threshold: np.ndarray, *, min_bins: float) -> np.ndarray | None:
+    # the bins of the longest circular run within threshold of one bin's value (flat_level)
     b = int(template.size)
     inside = np.abs(template[None, :] - template[:, None]) <= threshold[None, :]
     twice = np.concatenate((inside, inside), axis=1)
@@ -224,8 +238,33 @@ def flat_level(template: np.ndarray, threshold: np.ndarray, *, min_bins: float) 
     if length <= min_bins:
         return None
     stop = int(end[1]) + 1
-    idx = np.arange(stop - length, stop) % b
-    return _median(template[idx])
+    idx: np.ndarray = np.arange(stop - length, stop) % b
+    return idx
+
+
+def low_flat_level(template: np.ndarray, threshold: np.ndarray, *, min_bins: float) -> float | None:
+    """The level of the template's longest flat stretch if it is the air at the bottom.
+
+    The stretch (:func:`flat_level`) must span more than ``min_bins``, lie at the template's
+    minimum (within two median band half-widths of it), have no trend along it (the means of
+    its first and last thirds within half a band half-width: the tail of a gravity curve's
+    descent is a ramp within the band) and be above zero (the template is the
+    direction-normalised current: in the air the drive supplies the friction torque,
+    ``sgn(w) I > 0``; a flat stretch below zero is the load driving the wheel, a stance's
+    negative end with the load shared by the other wheels). The air phases of a wheel that
+    leaves the ground sit there; a wheel that never leaves it follows the gravity curve and has
+    no long flat bottom. None otherwise.
+    """
+    run = _flat_run(template, threshold, min_bins=min_bins)
+    if run is None:
+        return None
+    flat = _median(template[run])
+    band = _median(threshold)
+    third = max(run.size // 3, 1)
+    trend = abs(float(template[run[:third]].mean()) - float(template[run[-third:]].mean()))
+    if trend > 0.5 * band or flat > float(template.min()) + 2.0 * band or flat <= 0.0:
+        return None
+    return flat
 
 
 def _median(values: np.ndarray) -> float:
@@ -319,6 +358,17 @@ class PhaseMap:
 
     def _reliable(self, i: int) -> bool:
         return self._known[i] and self._fitted[i] >= RELEARN_SPOKES * self.period
+
+    def low_flat_level(self, i: int, *, min_fraction: float = LOW_FLAT_FRACTION) -> float | None:
+        """:func:`low_flat_level` of wheel ``i``'s template; None while it is not known."""
+        if not self._known[i]:
+            return None
+        slot = self._slot[i]
+        mi = np.array(self._mu[slot])
+        prev, nxt = _rotation(self.bins)
+        t = (mi[prev] + 2.0 * mi + mi[nxt]) / 4.0
+        th = np.array(self._th[slot])
+        return low_flat_level(t, th, min_bins=min_fraction * self.bins)
 
     def predict(self) -> tuple[np.ndarray, np.ndarray]:
         """The map's label at each wheel's angle of the last step, and whether it is decisive."""
@@ -509,6 +559,9 @@ class PhaseMap:
                 # can be (pi / n, half the spoke period) is the air wherever its level is: the
                 # per-sample level is then locked off the air (it follows the decisions)
                 flat = flat_level(t, th, min_bins=FLAT_FAR_SPAN * self.bins)
+            if flat is None:
+                # a flat bottom at zero or above: the air of a contact bump without a negative end
+                flat = low_flat_level(t, th, min_bins=LOW_FLAT_FRACTION * self.bins)
             alt = _median(t) if flat is None else flat
             lab2 = self._classify(t - alt, th, direction, scale)
             n_air2 = self.bins - int(np.count_nonzero(lab2))
