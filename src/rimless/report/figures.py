@@ -417,32 +417,23 @@ def model_validation_figures(
                         col=1,
                     )
             else:
-                fig.add_trace(
-                    _line(
-                        t,
-                        view.random_free_current_a,
-                        name="I_f",
-                        colour=c[0],
-                        max_points=mp,
-                        dash="dash",
-                        showlegend=False,
-                    ),
-                    k,
-                    1,
-                )
-                fig.add_trace(
-                    _line(
-                        t,
-                        view.random_contact_current_a,
-                        name="I_c",
-                        colour=c[1],
-                        max_points=mp,
-                        dash="dot",
-                        showlegend=False,
-                    ),
-                    k,
-                    1,
-                )
+                for values, label, colour, dash in (
+                    (view.random_free_current_a, "I_f", c[0], "dash"),
+                    (view.random_contact_current_a, "I_c", c[1], "dot"),
+                ):
+                    fig.add_trace(
+                        _line(
+                            t,
+                            values,
+                            name=label,
+                            colour=colour,
+                            max_points=mp,
+                            dash=dash,
+                            showlegend=False,
+                        ),
+                        k,
+                        1,
+                    )
             fig.add_trace(
                 _line(
                     t,
