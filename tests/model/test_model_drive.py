@@ -314,3 +314,51 @@ def test_broadcasting_and_bad_inputs() -> None:
             wheel_load_kg=1.0,
             velocity_scale_rad_s=0.0,
         )
+
+
+def _physical_as_first_written(
+    phi: np.ndarray, w: np.ndarray, a: np.ndarray, m: np.ndarray, tau_c: float, visc: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The physical variant as first written (one exp per gearbox pass, no in-place steps)."""
+    iota, eta = D.gear_ratio, D.gearbox_efficiency
+    j_w = wheel_inertia(PARAMS.geometry, PARAMS.masses).wheel_inertia_kg_m2
+    m_b = np.broadcast_to(m, phi.shape)
+    m_g = gravity_torque_nm(phi, PARAMS.geometry, wheel_load_kg=m_b)
+    s = np.tanh(w / 0.02)
+
+    def through(t: np.ndarray) -> np.ndarray:
+        return np.asarray(t * np.exp(-(np.sign(t) * s) * np.log(eta)) / iota)
+
+    side = (D.gearbox_inertia_kg_m2 + D.motor_inertia_kg_m2) * iota * a + tau_c * s
+    side = side + visc * iota * w
+    k_t = D.torque_constant_nm_per_a
+    return (through(j_w * a) + side) / k_t, (through(j_w * a + m_g) + side) / k_t
+
+
+@pytest.mark.parametrize("friction", [(0.0, 0.0), (0.01, 2e-5)])
+def test_physical_currents_bit_identical_to_the_plain_formula(
+    friction: tuple[float, float],
+) -> None:
+    rng = np.random.default_rng(7)
+    phi = rng.uniform(-20.0, 20.0, (400, 3))
+    w = rng.normal(0.0, 1.0, (400, 3)) * rng.choice([1e-4, 1.0], (400, 3))
+    a = rng.normal(0.0, 5.0, (400, 3))
+    a[:5] = 0.0
+    m = np.array([0.0, 3.0, 7.5])
+    ec = expected_currents(
+        PARAMS,
+        angle_rad=phi,
+        velocity_rad_s=w,
+        acceleration_rad_s2=a,
+        wheel_load_kg=m,
+        coulomb_friction_nm=friction[0],
+        viscous_friction_nm_s_per_rad=friction[1],
+    )
+    free, contact = _physical_as_first_written(phi, w, a, m, *friction)
+    np.testing.assert_array_equal(ec.free_a, free)
+    np.testing.assert_array_equal(ec.contact_a, contact)
+    one = expected_currents(
+        PARAMS, angle_rad=1.0, velocity_rad_s=-0.5, acceleration_rad_s2=2.0, wheel_load_kg=3.0
+    )
+    assert np.shape(one.free_a) == ()
+    assert np.isfinite(one.contact_a)

@@ -19,6 +19,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from rimless._typing import FloatArray
 from rimless.detect.adaptive import OnlineCalibrator
 from rimless.detect.calibration import Calibration, WheelCalibration, calibrate
 from rimless.detect.ours import OursCore
@@ -44,16 +45,32 @@ ONLINE_CALIBRATION_S = 1.0
 moving samples (and at least one spoke period turned) before a wheel is calibrated."""
 
 
+_STACK_ROWS = 65536  # rows per block when stacking the columns (the writes stay in cache)
+
+
+def _stack_columns(columns: Sequence[np.ndarray]) -> FloatArray:
+    """``np.column_stack(columns)`` as float64, written block of rows by block of rows."""
+    if not columns or any(np.ndim(c) != 1 for c in columns):
+        return np.column_stack(columns).astype(np.float64, copy=False)
+    n = columns[0].shape[0]
+    if any(c.shape[0] != n for c in columns):
+        return np.column_stack(columns).astype(np.float64, copy=False)  # its own error
+    out = np.empty((n, len(columns)), dtype=np.float64)
+    for a in range(0, n, _STACK_ROWS):
+        b = a + _STACK_ROWS
+        for j, c in enumerate(columns):
+            out[a:b, j] = c[a:b]
+    return out
+
+
 def stream_input(recording: Recording) -> StreamInput:
     """The recording's motors as ``(samples, motors)`` arrays, in ``motor_ids`` order."""
     ids = recording.motor_ids
     tr = [recording.motors[i] for i in ids]
     return StreamInput(
-        current_a=np.column_stack([t.current_a for t in tr]).astype(np.float64, copy=False),
-        position_rad=np.column_stack([t.position_rad for t in tr]).astype(np.float64, copy=False),
-        velocity_rad_s=np.column_stack([t.velocity_rad_s for t in tr]).astype(
-            np.float64, copy=False
-        ),
+        current_a=_stack_columns([t.current_a for t in tr]),
+        position_rad=_stack_columns([t.position_rad for t in tr]),
+        velocity_rad_s=_stack_columns([t.velocity_rad_s for t in tr]),
         enabled=np.column_stack([recording.observable(i) for i in ids]),
     )
 

@@ -36,7 +36,11 @@ import numpy as np
 import tomli_w
 
 from rimless._typing import BoolArray, FloatArray
-from rimless.detect.modelterms import friction_terms, model_terms, model_terms_columns
+from rimless.detect.modelterms import (
+    friction_terms,
+    model_terms,
+    model_terms_columns_and_sign,
+)
 from rimless.errors import OutputExistsError, ParameterError, RimlessError
 from rimless.params import Params
 from rimless.recording import Recording
@@ -193,7 +197,7 @@ def calibrated_currents_columns(
     """
     if len(motor_ids) != len(wheels):
         raise ValueError(f"{len(motor_ids)} motor ids but {len(wheels)} calibrations")
-    inertia, gravity = model_terms_columns(
+    inertia, gravity, sgn = model_terms_columns_and_sign(
         params,
         motor_ids,
         angle_rad=angle_rad,
@@ -201,15 +205,25 @@ def calibrated_currents_columns(
         acceleration_rad_s2=acceleration_rad_s2,
         variant=variant,
     )
-    sgn, w = friction_terms(velocity_rad_s)
+    w = np.asarray(velocity_rad_s, dtype=np.float64)
     k_t = params.drive.torque_constant_nm_per_a
     iota = params.drive.gear_ratio
     gain = np.array([x.gain for x in wheels])
     offset = np.array([x.offset_a for x in wheels])
     k_c = np.array([x.gain * x.coulomb_friction_nm / k_t for x in wheels])
     k_v = np.array([x.gain * x.viscous_friction_nm_s_per_rad * iota / k_t for x in wheels])
-    free = offset + gain * inertia + k_c * sgn + k_v * w
-    return free, free + gain * gravity
+    if inertia.shape != np.broadcast_shapes(inertia.shape, gain.shape, w.shape):
+        free = offset + gain * inertia + k_c * sgn + k_v * w
+        return free, free + gain * gravity
+    # offset + gain I_inertia + k_c sgn + k_v w, left to right, in place on fresh arrays
+    free = np.multiply(gain, inertia, out=inertia)
+    free += offset
+    term = np.multiply(k_c, sgn)
+    free += term
+    free += np.multiply(k_v, w, out=term)
+    contact = np.multiply(gain, gravity, out=gravity)
+    contact += free
+    return free, contact
 
 
 @dataclass(slots=True)

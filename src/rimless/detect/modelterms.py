@@ -18,6 +18,7 @@ import numpy as np
 
 from rimless._typing import ArrayLike, FloatArray
 from rimless.model import DEFAULT_VELOCITY_SCALE_RAD_S, expected_currents
+from rimless.model.drive import expected_currents_and_sign
 from rimless.params import Params
 
 __all__ = [
@@ -25,6 +26,7 @@ __all__ = [
     "gravity_shape",
     "model_terms",
     "model_terms_columns",
+    "model_terms_columns_and_sign",
     "spoke_deviation_rad",
     "wheel_load_kg",
     "wheel_loads_kg",
@@ -100,7 +102,29 @@ def model_terms_columns(
     One call of :func:`rimless.model.expected_currents` with the wheel loads broadcast along
     the last axis; column ``j`` is bit for bit ``model_terms`` of ``motor_ids[j]``.
     """
-    ec = expected_currents(
+    inertia, gravity, _ = model_terms_columns_and_sign(
+        params,
+        motor_ids,
+        angle_rad=angle_rad,
+        velocity_rad_s=velocity_rad_s,
+        acceleration_rad_s2=acceleration_rad_s2,
+        variant=variant,
+    )
+    return inertia, gravity
+
+
+def model_terms_columns_and_sign(
+    params: Params,
+    motor_ids: Sequence[str],
+    *,
+    angle_rad: ArrayLike,
+    velocity_rad_s: ArrayLike,
+    acceleration_rad_s2: ArrayLike,
+    variant: str = "physical",
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`model_terms_columns` and the friction regressor ``tanh(w / w_s)`` of
+    :func:`friction_terms` (the model's own smooth sign where it has one: the same values)."""
+    ec, sign = expected_currents_and_sign(
         params,
         angle_rad=angle_rad,
         velocity_rad_s=velocity_rad_s,
@@ -113,7 +137,14 @@ def model_terms_columns(
             else {}
         ),
     )
-    return ec.free_a, np.asarray(ec.contact_a - ec.free_a, dtype=np.float64)
+    if sign is None:
+        sign = friction_terms(velocity_rad_s)[0]
+    gravity = (
+        np.subtract(ec.contact_a, ec.free_a, out=ec.contact_a)
+        if ec.contact_a.ndim
+        else (np.asarray(ec.contact_a - ec.free_a, dtype=np.float64))
+    )
+    return ec.free_a, gravity, sign
 
 
 def friction_terms(velocity_rad_s: ArrayLike) -> tuple[FloatArray, FloatArray]:

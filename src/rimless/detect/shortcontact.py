@@ -167,17 +167,69 @@ class ShortContactFilter:
         return out
 
 
+def _any_before(b: BoolArray, width: int, length: int) -> BoolArray:
+    """``out[i] = b[i - width] | ... | b[i - 1]`` for ``i < length`` (time along axis 0; rows
+    outside ``b`` are False), by doubling: about ``2 log2(width)`` whole-array passes."""
+    if width < 1 or length == 0:
+        return np.zeros((length, *b.shape[1:]), dtype=bool)
+    padded = np.zeros((length + width, *b.shape[1:]), dtype=bool)
+    rows = min(b.shape[0], length)
+    padded[width : width + rows] = b[:rows]
+    # powers[k][i] = padded[i] | ... | padded[i + 2**k - 1]
+    powers = [padded]
+    p = 1
+    while 2 * p <= width:
+        prev = powers[-1]
+        powers.append(prev[:-p] | prev[p:])
+        p *= 2
+    out: BoolArray | None = None
+    offset = 0
+    for k in range(len(powers) - 1, -1, -1):
+        if width & (1 << k):
+            part = powers[k][offset : offset + length]
+            out = part.copy() if out is None else np.bitwise_or(out, part, out=out)
+            offset += 1 << k
+    assert out is not None
+    return out
+
+
 def short_contact_filter(
     contact: ArrayLike, *, contact_threshold_samples: int, verification_samples: int | None = None
 ) -> UInt8Array:
     """The thesis's short-contact filter over a whole array (time along axis 0), linear time.
 
-    Equal to running the thesis loop (module docstring) for every sample of the array.
+    Equal to running the thesis loop (module docstring) for every sample of the array, and to
+    :class:`ShortContactFilter` fed the array whole and flushed; computed with whole-array
+    passes over all columns at once. A candidate window starts a new group where no candidate
+    lies fewer than ``c_t`` samples back; group starts and seeds are marked ``2 (a + 1)`` and
+    ``2 (a + 1) + 1`` (a seed that starts a group: the latter), so that along a column the
+    running maximum of the marks is odd exactly where the last seed is no older than the last
+    group start: there a candidate fires. Sample ``j`` is zeroed iff a window fired in
+    ``(j - c_t, j)``.
     """
     x = np.asarray(contact)
     f = ShortContactFilter(
         contact_threshold_samples=contact_threshold_samples,
         verification_samples=verification_samples,
     )
-    rows = f.process(x)
-    return np.concatenate([rows[f.delay_samples :], f.flush()], axis=0)[: x.shape[0]]
+    if x.ndim == 0:
+        raise ValueError("chunk must have a time axis")
+    c, v = f.c, f.v
+    n = x.shape[0]
+    n_win = n - v  # windows a = 0 .. n - 1 - v are checked
+    if n_win <= 0 or x.size == 0:
+        return np.asarray(x != 0, dtype=np.uint8)
+    ones = (x != 0).reshape(n, -1)  # (time, channels)
+    cand = ~ones[c : c + n_win]  # C_orig[a + c] == 0
+    seed = cand & ~ones[:n_win]  # ... and C_orig[a] == 0
+    event = cand & ~_any_before(cand, c - 1, n_win)  # group starts
+    event |= seed
+    dtype = np.int32 if 2 * n_win + 3 < 2**31 else np.int64
+    marks = np.arange(2, 2 * n_win + 2, 2, dtype=dtype)[:, None] * event
+    marks += seed
+    np.maximum.accumulate(marks, axis=0, out=marks)
+    fired = (marks & 1).astype(bool)
+    fired &= cand
+    keep = ~_any_before(fired, c - 1, n)  # zeroed: a window fired in (j - c, j)
+    keep &= ones
+    return keep.reshape(x.shape).view(np.uint8)

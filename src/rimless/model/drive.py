@@ -41,8 +41,10 @@ __all__ = [
     "DEFAULT_VELOCITY_SCALE_RAD_S",
     "ExpectedCurrents",
     "expected_currents",
+    "expected_currents_and_sign",
     "inertia_at_motor_kg_m2",
     "inertia_at_wheel_kg_m2",
+    "physical_motor_torques_nm",
 ]
 
 #: Wheel speed over which the smooth sign ``tanh(w / w_s)`` of the physical variant's Coulomb
@@ -139,9 +141,63 @@ def _inputs(
             )
         )
         raise ParameterError(f"expected_currents: inputs of different shapes: {shapes}") from None
-    if np.any(m < 0):
+    if np.any(arrays[3] < 0):
         raise ParameterError("wheel_load_kg: must be >= 0")
     return phi, w, a, m
+
+
+def physical_motor_torques_nm(
+    params: Params,
+    *,
+    j_w: float,
+    m_g: FloatArray,
+    velocity_rad_s: FloatArray,
+    acceleration_rad_s2: FloatArray,
+    coulomb_friction_nm: float,
+    viscous_friction_nm_s_per_rad: float,
+    velocity_scale_rad_s: float,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The physical variant's free and contact motor torques and the smooth sign, N m.
+
+    The arithmetic of :func:`expected_currents` (physical) on already checked inputs of one
+    shape: wheel inertia ``j_w`` (kg m^2), gravity torque ``m_g`` (N m). Returns ``(tau_f,
+    tau_c, tanh(w / w_s))``; the sign is returned so that callers needing the friction
+    regressor do not compute it again. Friction terms that are exactly 0 are skipped (adding
+    them changes no value).
+    """
+    d = params.drive
+    iota = d.gear_ratio
+    w = velocity_rad_s
+    a = acceleration_rad_s2
+    s = np.tanh(w / velocity_scale_rad_s)  # smooth sign of the velocity
+    # -sigma log(eta) = sign(tau_w) (s (-log eta)): multiplying by sign(tau_w) in {-1, 0, 1}
+    # is exact, so this is bit for bit the blend below computed per call
+    nu = s * -np.log(d.gearbox_efficiency)
+
+    def through_gearbox(tau_w: FloatArray) -> FloatArray:
+        # tau_w / (iota eta) when tau_w w >= 0, tau_w eta / iota when tau_w w < 0 (ERRATA 6),
+        # blended as eta**(-sigma) with sigma = sign(tau_w) tanh(w / w_s) in (-1, 1): equal to
+        # 1/eta or eta once |w| >> w_s, 1 at w = 0, never below 1 when the motor drives and
+        # never above it when it is driven, so the gearbox never creates energy.
+        blend = np.sign(tau_w, out=np.empty(np.shape(tau_w)))
+        blend *= nu
+        np.exp(blend, out=blend)
+        blend *= tau_w
+        blend /= iota
+        return blend
+
+    motor_side = ((d.gearbox_inertia_kg_m2 + d.motor_inertia_kg_m2) * iota) * a
+    if coulomb_friction_nm != 0.0:
+        motor_side += coulomb_friction_nm * s
+    if viscous_friction_nm_s_per_rad != 0.0:
+        motor_side += (viscous_friction_nm_s_per_rad * iota) * w
+    inertial = j_w * a
+    tau_f = through_gearbox(inertial)
+    tau_f += motor_side
+    inertial += m_g
+    tau_c = through_gearbox(inertial)
+    tau_c += motor_side
+    return tau_f, tau_c, s
 
 
 def expected_currents(
@@ -178,14 +234,49 @@ def expected_currents(
     The four array inputs broadcast against each other (scalars allowed); every result has
     their common shape. Positive currents and torques drive the wheel forward.
     """
+    currents, _ = expected_currents_and_sign(
+        params,
+        angle_rad=angle_rad,
+        velocity_rad_s=velocity_rad_s,
+        acceleration_rad_s2=acceleration_rad_s2,
+        wheel_load_kg=wheel_load_kg,
+        variant=variant,
+        coulomb_friction_nm=coulomb_friction_nm,
+        viscous_friction_nm_s_per_rad=viscous_friction_nm_s_per_rad,
+        velocity_scale_rad_s=velocity_scale_rad_s,
+        phi_min_rad=phi_min_rad,
+    )
+    return currents
+
+
+def expected_currents_and_sign(
+    params: Params,
+    *,
+    angle_rad: ArrayLike,
+    velocity_rad_s: ArrayLike,
+    acceleration_rad_s2: ArrayLike,
+    wheel_load_kg: ArrayLike,
+    variant: str = DEFAULT_VARIANT,
+    coulomb_friction_nm: float | None = None,
+    viscous_friction_nm_s_per_rad: float | None = None,
+    velocity_scale_rad_s: float = DEFAULT_VELOCITY_SCALE_RAD_S,
+    phi_min_rad: float = DEFAULT_PHI_MIN_RAD,
+) -> tuple[ExpectedCurrents, FloatArray | None]:
+    """:func:`expected_currents` and, physical variant, its smooth sign ``tanh(w / w_s)``
+    (``None`` for the thesis variant), so that friction regressors need not recompute it."""
     kind = check_variant(variant)
-    phi, w, a, m = _inputs(angle_rad, velocity_rad_s, acceleration_rad_s2, wheel_load_kg)
+    phi, w, a, _ = _inputs(angle_rad, velocity_rad_s, acceleration_rad_s2, wheel_load_kg)
     d = params.drive
     iota = d.gear_ratio
     eta = d.gearbox_efficiency
     g = params.rover.gravity_m_s2
     j_w = wheel_inertia(params.geometry, params.masses, variant=kind).wheel_inertia_kg_m2
-    m_g = gravity_torque_nm(phi, params.geometry, wheel_load_kg=m, gravity_m_s2=g, variant=kind)
+    # the load as given (not broadcast): the gravity torque's per-load factor is then computed
+    # once per load, with the same values
+    load = np.asarray(wheel_load_kg, dtype=np.float64)
+    m_g = gravity_torque_nm(phi, params.geometry, wheel_load_kg=load, gravity_m_s2=g, variant=kind)
+    if m_g.shape != phi.shape:
+        m_g = np.broadcast_to(m_g, phi.shape).copy()
 
     if kind == "thesis":
         if not phi_min_rad > 0:
@@ -195,7 +286,7 @@ def expected_currents(
         m_f = j_tot * iota * (a + (1.0 - eta) / 2.0 * w**2 / den)  # (3.14), (3.17)
         m_c = m_f + m_g  # (3.30)
         scale = iota * w / (d.motor_efficiency * d.supply_voltage_v)
-        return ExpectedCurrents(
+        thesis = ExpectedCurrents(
             variant=kind,
             free_a=_f64(m_f * scale),  # (3.19)-(3.21)
             contact_a=_f64(m_c * scale),  # (3.31)
@@ -203,6 +294,7 @@ def expected_currents(
             free_motor_torque_nm=_f64(m_f),
             contact_motor_torque_nm=_f64(m_c),
         )
+        return thesis, None
 
     if not velocity_scale_rad_s > 0:
         raise ParameterError(f"velocity_scale_rad_s: must be > 0, got {velocity_scale_rad_s!r}")
@@ -212,24 +304,18 @@ def expected_currents(
         if viscous_friction_nm_s_per_rad is None
         else viscous_friction_nm_s_per_rad
     )
-    s = np.tanh(w / velocity_scale_rad_s)  # smooth sign of the velocity
-    log_eta = np.log(eta)
-
-    def through_gearbox(tau_w: FloatArray) -> FloatArray:
-        # tau_w / (iota eta) when tau_w w >= 0, tau_w eta / iota when tau_w w < 0 (ERRATA 6),
-        # blended as eta**(-sigma) with sigma = sign(tau_w) tanh(w / w_s) in (-1, 1): equal to
-        # 1/eta or eta once |w| >> w_s, 1 at w = 0, never below 1 when the motor drives and
-        # never above it when it is driven, so the gearbox never creates energy.
-        sigma = np.sign(tau_w) * s
-        return np.asarray(tau_w * np.exp(-sigma * log_eta) / iota, dtype=np.float64)
-
-    motor_side = (
-        (d.gearbox_inertia_kg_m2 + d.motor_inertia_kg_m2) * iota * a + tau_c * s + visc * iota * w
+    tau_f, tau_c_total, sign = physical_motor_torques_nm(
+        params,
+        j_w=j_w,
+        m_g=m_g,
+        velocity_rad_s=w,
+        acceleration_rad_s2=a,
+        coulomb_friction_nm=tau_c,
+        viscous_friction_nm_s_per_rad=visc,
+        velocity_scale_rad_s=velocity_scale_rad_s,
     )
-    tau_f = through_gearbox(j_w * a) + motor_side
-    tau_c_total = through_gearbox(j_w * a + m_g) + motor_side
     k_t = d.torque_constant_nm_per_a
-    return ExpectedCurrents(
+    currents = ExpectedCurrents(
         variant=kind,
         free_a=_f64(tau_f / k_t),  # ERRATA 7: winding current
         contact_a=_f64(tau_c_total / k_t),
@@ -237,3 +323,4 @@ def expected_currents(
         free_motor_torque_nm=_f64(tau_f),
         contact_motor_torque_nm=_f64(tau_c_total),
     )
+    return currents, _f64(sign)

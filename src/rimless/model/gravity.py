@@ -54,5 +54,6 @@ def gravity_torque_nm(
         return np.asarray(
             c * m * gravity_m_s2 * np.sin(np.arctan2(b + r, a) - np.pi / 2.0), dtype=np.float64
         )  # (3.29)
-    psi = standing_spoke_deviation_rad(phi, geometry.spoke_count)
-    return np.asarray(-m * gravity_m_s2 * ell * np.sin(psi), dtype=np.float64)
+    psi = np.asarray(standing_spoke_deviation_rad(phi, geometry.spoke_count), dtype=np.float64)
+    sin_psi = np.sin(psi, out=psi) if psi.ndim else np.sin(psi)
+    return np.asarray(-m * gravity_m_s2 * ell * sin_psi, dtype=np.float64)

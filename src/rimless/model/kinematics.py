@@ -37,8 +37,11 @@ def _periods(phi: ArrayLike, spoke_count: int, *, shift: float) -> FloatArray:
     start for odd ``n`` and ``shift = 0``, where ``np.mod(phi - pi + pi/n, v)`` would land a
     rounding error away, on the wrong side of the jump.
     """
-    u = np.asarray(phi, dtype=np.float64) / (2.0 * np.pi / spoke_count) - shift
-    m = np.asarray(u - np.floor(u))  # u mod 1, cheaper than np.mod (the divisor is 1)
+    u = np.asarray(np.asarray(phi, dtype=np.float64) / (2.0 * np.pi / spoke_count))
+    if shift != 0.0:
+        u = np.asarray(u - shift)
+    # u mod 1, cheaper than np.mod (the divisor is 1); in place on the fresh array u
+    m = np.subtract(u, np.floor(u), out=u) if u.ndim else np.asarray(u - np.floor(u))
     m[m >= 1.0] -= 1.0  # u - floor(u) can round to 1 for tiny negative u
     return m
 
@@ -58,7 +61,12 @@ def standing_spoke_deviation_rad(phi: ArrayLike, spoke_count: int) -> FloatArray
     n = _spoke_count(spoke_count)
     # phi - pi + pi/n is phi less (n - 1)/2 spoke periods: a whole number of them for odd n.
     shift = 0.5 * ((n - 1) % 2)
-    return (2.0 * np.pi / n) * _periods(phi, n, shift=shift) - np.pi / n
+    psi = _periods(phi, n, shift=shift)
+    if not psi.ndim:
+        return np.asarray((2.0 * np.pi / n) * psi - np.pi / n, dtype=np.float64)
+    psi *= 2.0 * np.pi / n
+    psi -= np.pi / n
+    return psi
 
 
 def standing_spoke_angle_rad(
