@@ -10,6 +10,7 @@ import argparse
 import gc
 import json
 import time
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -85,6 +86,16 @@ def main() -> None:
     )
     elapsed = time.perf_counter() - start
     growth = max(peak_rss_bytes() - baseline, 0)
+    # the same run again, untimed, with every allocation traced (numpy's included): the peak of
+    # what the pipeline holds at once, free of the allocator's page reuse that makes RSS
+    # growth jump between 0 and a few MiB for a small file
+    gc.collect()
+    tracemalloc.start()
+    process_file(
+        args.path, chunk_samples=args.chunk_samples, params=params, calibration=cal, head=head
+    )
+    alloc_peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
     raw = steps * (8 + motors * (3 * 8 + 1))
     print(
         json.dumps(
@@ -95,6 +106,7 @@ def main() -> None:
                 "baseline_rss_bytes": baseline,
                 "peak_reset": reset,
                 "peak_rss_growth_bytes": growth,
+                "peak_alloc_bytes": alloc_peak,
                 "raw_bytes": raw,
                 "contact_fraction": fraction,
             }

@@ -151,7 +151,8 @@ def _throughput(section: Mapping[str, Any]) -> RenderableType:
 
 def _scaling(section: Mapping[str, Any]) -> RenderableType:
     table = Table(title="Scaling (synthetic canonical HDF5, one fresh process per row)")
-    for col in ("rover time", "samples", "file", "time", "samples/s", "peak mem", "x file"):
+    cols = ("rover time", "samples", "file", "time", "samples/s", "peak alloc", "x file", "RSS+")
+    for col in cols:
         table.add_column(col, justify="right")
     table.caption = (
         f"chunks of {_fmt(section.get('chunk_samples'), '{:.0f}')} time steps; time ~ length^"
@@ -164,8 +165,9 @@ def _scaling(section: Mapping[str, Any]) -> RenderableType:
             _bytes(row.get("file_bytes")),
             f"{_fmt(row.get('elapsed_s'), '{:.2f}')} s",
             _si(row.get("samples_per_s")),
-            _bytes(row.get("peak_rss_growth_bytes")),
+            _bytes(row.get("peak_alloc_bytes")),
             _fmt(row.get("memory_ratio"), "{:.2f}"),
+            _bytes(row.get("peak_rss_growth_bytes")),
         )
     return table
 

@@ -144,6 +144,7 @@ def measure_scaling(*, quick: bool, progress: Callable[[str], None]) -> Section:
             )
             samples = int(result["n_samples"])
             growth = int(result["peak_rss_growth_bytes"])
+            alloc = int(result["peak_alloc_bytes"])
             rows.append(
                 {
                     "label": _label(seconds),
@@ -156,8 +157,10 @@ def measure_scaling(*, quick: bool, progress: Callable[[str], None]) -> Section:
                     "elapsed_s": float(result["elapsed_s"]),
                     "samples_per_s": samples / float(result["elapsed_s"]),
                     "peak_rss_growth_bytes": growth,
+                    "peak_alloc_bytes": alloc,
                     "baseline_rss_bytes": int(result["baseline_rss_bytes"]),
-                    "memory_ratio": growth / size,
+                    "memory_ratio": alloc / size,
+                    "rss_ratio": growth / size,
                     "peak_reset": bool(result["peak_reset"]),
                     "contact_fraction": float(result["contact_fraction"]),
                 }
@@ -173,9 +176,11 @@ def measure_scaling(*, quick: bool, progress: Callable[[str], None]) -> Section:
         "rows": rows,
         "time_exponent": exponent,
         "memory_ratio_max": worst,
-        "memory_definition": "growth of the worker's peak RSS over its RSS just before the run "
-        "(after imports, a warm-up run and the calibration; peak reset there), divided by the "
-        "input file's size on disk",
+        "memory_definition": "peak of the memory the pipeline allocates during the run (every "
+        "Python and numpy allocation, tracemalloc, in a second untimed pass after imports, a "
+        "warm-up run and the calibration), divided by the input file's size on disk; "
+        "rss_ratio: growth of the worker's peak RSS over its RSS before the run, for reference "
+        "(it depends on whether the allocator reuses freed pages: 0-4 MiB on a 1 MiB file)",
     }
     targets = (
         planned_target("scaling.time_exponent", exponent),
