@@ -150,30 +150,20 @@ def wheel_figure(view: WheelView, *, max_points: int = 2000) -> Any:
                 col=1,
             )
             filtered_drawn = True
-        if det.free_current_a is not None:
+        for values, symbol, dash in (
+            (det.free_current_a, "I_f", "dash"),
+            (det.contact_current_a, "I_c", "dot"),
+        ):
+            if values is None:
+                continue
             fig.add_trace(
                 _line(
                     t,
-                    det.free_current_a,
-                    name=f"I_f {det.label}",
+                    values,
+                    name=f"{symbol} {det.label}",
                     colour=colour,
                     max_points=max_points,
-                    dash="dash",
-                    visible=visible,
-                    legendgroup=group,
-                ),
-                row=1,
-                col=1,
-            )
-        if det.contact_current_a is not None:
-            fig.add_trace(
-                _line(
-                    t,
-                    det.contact_current_a,
-                    name=f"I_c {det.label}",
-                    colour=colour,
-                    max_points=max_points,
-                    dash="dot",
+                    dash=dash,
                     visible=visible,
                     legendgroup=group,
                 ),
