@@ -150,16 +150,16 @@ def wheel_figure(view: WheelView, *, max_points: int = 2000) -> Any:
                 col=1,
             )
             filtered_drawn = True
-        for values, symbol, dash in (
+        for expected, symbol, dash in (
             (det.free_current_a, "I_f", "dash"),
             (det.contact_current_a, "I_c", "dot"),
         ):
-            if values is None:
+            if expected is None:
                 continue
             fig.add_trace(
                 _line(
                     t,
-                    values,
+                    expected,
                     name=f"{symbol} {det.label}",
                     colour=colour,
                     max_points=max_points,
