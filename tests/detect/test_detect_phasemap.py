@@ -12,6 +12,7 @@ from rimless.detect.phasemap import (
     classify_template,
     flat_level,
     low_flat_level,
+    smooth_template,
 )
 
 N = 3
@@ -25,17 +26,19 @@ def test_classify_template_known_answer() -> None:
     stance = np.linspace(1.0, -0.6, 33)  # passes 0 between bins 20 and 21 of the stance
     t = np.concatenate([air, stance, np.zeros(33)])
     th = np.full(t.size, 0.1)
-    lab = classify_template(t, th, crossing_scale_bins=40.0)
+    lab = classify_template(t, th, crossing_scale_bins=40.0, dip_scale_bins=40.0)
     expect = np.concatenate([np.zeros(30), np.ones(33), np.zeros(33)]).astype(np.uint8)
     np.testing.assert_array_equal(lab, expect)
     # reversed rotation: the same curve read backwards enters the band from below and leaves
     # it above, so the crossing is an air gap; the caller reverses (PhaseMap does)
-    back = classify_template(t[::-1], th, crossing_scale_bins=40.0)[::-1]
+    back = classify_template(t[::-1], th, crossing_scale_bins=40.0, dip_scale_bins=40.0)[::-1]
     assert back[30:63].sum() < 33
     # a flat template is air; an isolated outlier bin is not a stance
     flat = np.zeros(96)
     flat[40] = 5.0
-    np.testing.assert_array_equal(classify_template(flat, th, crossing_scale_bins=40.0), 0)
+    np.testing.assert_array_equal(
+        classify_template(flat, th, crossing_scale_bins=40.0, dip_scale_bins=40.0), 0
+    )
 
 
 def test_classify_template_shallow_negative_end() -> None:
@@ -45,15 +48,67 @@ def test_classify_template_shallow_negative_end() -> None:
     t = np.concatenate([np.zeros(30), np.full(20, 1.0), np.linspace(0.05, -0.05, 6)])
     t = np.concatenate([t, np.full(14, -0.05), np.zeros(26)])  # stance: bins 30..69
     th = np.full(t.size, 0.1)
-    lab = classify_template(t, th, crossing_scale_bins=1e3)  # every band run is "short"
+    lab = classify_template(
+        t, th, crossing_scale_bins=1e3, dip_scale_bins=1e3
+    )  # every band run is "short"
     expect = np.zeros(t.size, dtype=np.uint8)
     expect[30:70] = 1
     np.testing.assert_array_equal(lab, expect)
     # without the fall below the air level (a dip between two lobes): the short-run rule
     dip = np.concatenate([np.zeros(30), np.full(20, 1.0), np.full(6, 0.05), np.full(20, 1.0)])
     dip = np.concatenate([dip, np.zeros(20)])
-    lab = classify_template(dip, np.full(dip.size, 0.1), crossing_scale_bins=1e3)
+    lab = classify_template(
+        dip, np.full(dip.size, 0.1), crossing_scale_bins=1e3, dip_scale_bins=1e3
+    )
     np.testing.assert_array_equal(lab[30:76], 1)
+
+
+def test_classify_template_same_side_dip_needs_no_margin() -> None:
+    # a stay in the band entered and left above, longer than the band's crossing angle (dip
+    # scale) but within the margin of a crossing: the air between a load release and the next
+    # touchdown (after the impact peak of a fast synchronous gait), not a contact dip
+    t = np.concatenate([np.zeros(30), np.full(20, 1.0), np.full(12, 0.02), np.full(20, 1.0)])
+    t = np.concatenate([t, np.zeros(14)])
+    th = np.full(t.size, 0.1)
+    lab = classify_template(t, th, crossing_scale_bins=300.0, dip_scale_bins=100.0)
+    np.testing.assert_array_equal(lab[50:62], 0)
+    # the same stay within the dip scale is a contact dip
+    lab = classify_template(t, th, crossing_scale_bins=300.0, dip_scale_bins=130.0)
+    np.testing.assert_array_equal(lab[30:82], 1)
+    # and a crossing from above to below keeps the margin
+    cross = np.concatenate([np.zeros(30), np.full(20, 1.0), np.full(12, 0.02), np.full(20, -1.0)])
+    cross = np.concatenate([cross, np.zeros(14)])
+    lab = classify_template(cross, th, crossing_scale_bins=300.0, dip_scale_bins=100.0)
+    np.testing.assert_array_equal(lab[30:82], 1)
+
+
+def test_smooth_template_adapts_to_the_noise() -> None:
+    from scipy.signal import savgol_coeffs
+
+    bins = np.arange(BINS)
+    bump = np.where((bins >= 30) & (bins < 60), np.sin((bins - 30) * math.pi / 30), 0.0)
+    # a clean template: the [1, 2, 1] / 4 smoothing and its noise factor sqrt(6) / 4
+    t, factor = smooth_template(bump, np.full(BINS, 1e-3))
+    assert factor == math.sqrt(6.0) / 4.0
+    np.testing.assert_allclose(t, (np.roll(bump, 1) + 2 * bump + np.roll(bump, -1)) / 4)
+    # standard errors comparable with the bump: a wider window, whose noise band is within
+    # the allowed fraction of the structure (or the widest window)
+    rng = np.random.default_rng(3)
+    noisy = bump + rng.normal(0.0, 0.1, BINS)
+    t, factor = smooth_template(noisy, np.full(BINS, 0.1))
+    assert factor < math.sqrt(6.0) / 4.0
+    assert any(
+        math.isclose(factor, float(np.sqrt(np.sum(savgol_coeffs(w, 2) ** 2))))
+        for w in (5, 9, 17, 33)
+    )
+    assert np.abs(t - bump).max() < np.abs(noisy - bump).max()
+    # a quadratic is kept exactly away from the wrap (order-2 Savitzky-Golay)
+    quad = 1e-3 * (bins - 48.0) ** 2
+    t, _ = smooth_template(quad, np.full(BINS, 10.0))
+    np.testing.assert_allclose(t[20:76], quad[20:76], atol=1e-12)
+    # a constant is a constant, whatever the smoothing
+    t, _ = smooth_template(np.full(BINS, 0.7), np.full(BINS, 5.0))
+    np.testing.assert_allclose(t, 0.7)
 
 
 def test_flat_level_finds_the_air() -> None:

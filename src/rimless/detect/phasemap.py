@@ -46,6 +46,7 @@ from typing import TypeAlias
 
 import numpy as np
 import numpy.typing as npt
+from scipy.signal import savgol_coeffs, savgol_filter
 
 __all__ = [
     "AIR_FRACTION",
@@ -63,15 +64,18 @@ __all__ = [
     "OFFSET_SPOKES",
     "REFRESH_PER_SPOKE",
     "RELEARN_SPOKES",
+    "SMOOTH_BAND_FRACTION",
+    "SMOOTH_WINDOWS",
     "PhaseMap",
     "classify_template",
     "flat_level",
     "low_flat_level",
+    "smooth_template",
 ]
 
 BINS = 96
 """Bins per spoke period (n = 3: 1.25 deg, about one sample at 2 rad/s and 100 Hz)."""
-MAP_MEMORY_SPOKES = 8.0
+MAP_MEMORY_SPOKES = 16.0
 """The template forgets with a time constant of this many spoke periods turned."""
 MIN_VISITS = 0.75
 """A bin is known once it holds this much weight (one full visit weighs 1)."""
@@ -110,6 +114,14 @@ RELEARN_SPOKES = 1.0
 """After an alarm the map is used again once it has fitted for this many spoke periods."""
 REFRESH_PER_SPOKE = 4
 """The template is re-classified this many times per spoke period turned (one wheel a tick)."""
+SMOOTH_BAND_FRACTION = 0.15
+"""The template is smoothed over more bins (:func:`smooth_template`) until its noise band is at
+most this fraction of its structure (the range of the template smoothed over a third of the
+spoke period): a template whose noise is comparable with its contact bump (current gain 0.1, a
+few visits) is otherwise split into runs of noise."""
+SMOOTH_WINDOWS = (5, 9, 17, 33)
+"""The Savitzky-Golay (order 2) windows tried, in bins; the last one also measures the
+structure (a third of the spoke period at 96 bins)."""
 
 
 def _rotation(b: int) -> tuple[np.ndarray, np.ndarray]:
@@ -125,25 +137,71 @@ def _rotation(b: int) -> tuple[np.ndarray, np.ndarray]:
 _NEIGHBOURS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
+def _noise_factor(window: int) -> float:
+    # the factor by which a Savitzky-Golay (order 2) smoothing over `window` bins scales white
+    # noise: the root sum of squares of its coefficients
+    got = _NOISE_FACTORS.get(window)
+    if got is None:
+        got = float(np.sqrt(np.sum(savgol_coeffs(window, 2) ** 2)))
+        _NOISE_FACTORS[window] = got
+    return got
+
+
+_NOISE_FACTORS: dict[int, float] = {}
+
+
+def smooth_template(mean: np.ndarray, se: np.ndarray) -> tuple[np.ndarray, float]:
+    """The template smoothed over neighbouring bins (circularly) and that smoothing's noise factor.
+
+    ``[1, 2, 1] / 4`` while the noise band it leaves (``MAP_K_SIGMA`` x factor x the median
+    standard error ``se``) is at most ``SMOOTH_BAND_FRACTION`` of the template's structure (the
+    range of the template smoothed over the widest of ``SMOOTH_WINDOWS``); a noisier template
+    gets the narrowest wider Savitzky-Golay window (order 2, ``scipy.signal.savgol_filter`` in
+    ``wrap`` mode) that achieves it, at most the widest.
+    """
+    prev, nxt = _rotation(mean.size)
+    base = (mean[prev] + 2.0 * mean + mean[nxt]) / 4.0
+    windows = [w for w in SMOOTH_WINDOWS if w <= mean.size]
+    if not windows:
+        return base, _SMOOTH_NOISE
+    se_med = _median(se)
+    wide = savgol_filter(mean, windows[-1], 2, mode="wrap")
+    allowed = SMOOTH_BAND_FRACTION * float(wide.max() - wide.min())
+    if MAP_K_SIGMA * _SMOOTH_NOISE * se_med <= allowed:
+        return base, _SMOOTH_NOISE
+    window = next(
+        (w for w in windows if MAP_K_SIGMA * _noise_factor(w) * se_med <= allowed), windows[-1]
+    )
+    if window == windows[-1]:
+        return wide, _noise_factor(window)
+    smoothed: np.ndarray = savgol_filter(mean, window, 2, mode="wrap")
+    return smoothed, _noise_factor(window)
+
+
 def classify_template(
     template: np.ndarray,
     threshold: np.ndarray,
     *,
     crossing_scale_bins: float,
+    dip_scale_bins: float,
 ) -> np.ndarray:
     """Contact labels (uint8) of one wheel's template, bins in the order of rotation.
 
     ``template[j] > threshold[j]`` is above the band, ``< -threshold[j]`` below it. Contact is
     out of the band, plus every band run no longer than ``crossing_scale_bins`` times the run's
-    median threshold (the angle the contact curve needs to cross the band) that is entered
-    from above and left below (the foot upright) or entered and left on the same side (a dip
-    that does not cross). A run entered and left above that is not short but falls below the
-    air level (``template < 0``, the foot upright) is a stance whose negative end is within the
-    band: contact up to the most likely change of mean back to the air level after the upright,
-    if that change is significant (the mean of the bins before it below ``-th / sqrt(bins)``),
-    air after it. Other band runs are air (a run entered from below and left above is a
-    liftoff followed by a touchdown: the short gap of a synchronous gait). Out-of-band runs of
-    a single bin are outliers (a stance spans many bins). The bins are circular.
+    median threshold (the angle the contact curve needs to cross the band, with a margin) that
+    is entered from above and left below (the foot upright), or no longer than
+    ``dip_scale_bins`` times it and entered and left on the same side (a dip into the band that
+    does not cross it: a contact curve enters and leaves the band within the angle it needs to
+    cross it, so no margin; a longer stay is the air between a load release and the next
+    touchdown, e.g. after the impact peak of a fast synchronous gait). A run entered and left
+    above that is not short but falls below the air level (``template < 0``, the foot upright)
+    is a stance whose negative end is within the band: contact up to the most likely change of
+    mean back to the air level after the upright, if that change is significant (the mean of the
+    bins before it below ``-th / sqrt(bins)``), air after it. Other band runs are air (a run
+    entered from below and left above is a liftoff followed by a touchdown: the short gap of a
+    synchronous gait). Out-of-band runs of a single bin are outliers (a stance spans many bins).
+    The bins are circular.
     """
     b = int(template.size)
     zone = (template > threshold).astype(np.int8) - (template < -threshold).astype(np.int8)
@@ -206,7 +264,7 @@ def classify_template(
                         stop = j + 1
         if stop >= 0:
             fill(a, stop)
-        elif e - a <= crossing_scale_bins * th_run:
+        elif e - a <= (crossing_scale_bins if before != after else dip_scale_bins) * th_run:
             fill(a, e)
     return out
 
@@ -299,6 +357,7 @@ class PhaseMap:
         self._var = [[0.0] * bins for _ in range(2 * motors)]
         self._stamp = [[0.0] * bins for _ in range(2 * motors)]
         self._th = [[0.0] * bins for _ in range(2 * motors)]
+        self._smoothed = [[0.0] * bins for _ in range(2 * motors)]
         # templates per wheel and direction of rotation (slot 2 i forwards, 2 i + 1 backwards)
         self._slot = [2 * i for i in range(motors)]
         self._labels = [[0] * bins for _ in range(motors)]
@@ -364,9 +423,7 @@ class PhaseMap:
         if not self._known[i]:
             return None
         slot = self._slot[i]
-        mi = np.array(self._mu[slot])
-        prev, nxt = _rotation(self.bins)
-        t = (mi[prev] + 2.0 * mi + mi[nxt]) / 4.0
+        t = np.array(self._smoothed[slot])
         th = np.array(self._th[slot])
         return low_flat_level(t, th, min_bins=min_fraction * self.bins)
 
@@ -501,11 +558,16 @@ class PhaseMap:
         w2 = self._w2[slot]
         w2[j] = w2[j] * f * f + wt * wt
 
-    @staticmethod
-    def _classify(t: np.ndarray, th: np.ndarray, direction: float, scale: float) -> np.ndarray:
+    def _classify(
+        self, t: np.ndarray, th: np.ndarray, direction: float, scale: float
+    ) -> np.ndarray:
+        dip = scale / self.crossing_margin
         if direction < 0.0:
-            return classify_template(t[::-1], th[::-1], crossing_scale_bins=scale)[::-1]
-        return classify_template(t, th, crossing_scale_bins=scale)
+            rev = classify_template(
+                t[::-1], th[::-1], crossing_scale_bins=scale, dip_scale_bins=dip
+            )
+            return rev[::-1]
+        return classify_template(t, th, crossing_scale_bins=scale, dip_scale_bins=dip)
 
     def refresh(self, i: int, direction: float, sigma: float, amp: float, level: float) -> None:
         """Classify wheel ``i``'s template (air level ``level``) in the order of rotation."""
@@ -525,9 +587,9 @@ class PhaseMap:
         se = spread * np.sqrt(w_sq) / w
         # a [1, 2, 1] / 4 smoothing over neighbouring bins (circular): noise x sqrt(6) / 4
         mi = np.array(self._mu[slot])
-        prev, nxt = _rotation(self.bins)
-        t = (mi[prev] + 2.0 * mi + mi[nxt]) / 4.0
-        th = np.maximum((MAP_K_SIGMA * _SMOOTH_NOISE) * se, band)
+        t, noise_factor = smooth_template(mi, se)
+        self._smoothed[slot] = t.tolist()
+        th = np.maximum((MAP_K_SIGMA * noise_factor) * se, band)
         self._th[slot] = th.tolist()
         slope = max(amp, band, 1e-300) / self._sin_pin
         scale = self.crossing_margin * 2.0 / slope / self.bin_rad
