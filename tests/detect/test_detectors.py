@@ -154,6 +154,27 @@ def test_free_spin_is_no_contact() -> None:
     assert frac < 0.25
 
 
+@pytest.mark.parametrize("method", ["ours", "calculated"])
+def test_wrapped_encoder_angle_gives_the_same_decisions(method: str) -> None:
+    # a controller that reports the wheel angle wrapped to [-pi, pi): the same decisions as
+    # the cumulative angle (ours measures the angle turned modulo a revolution)
+    import dataclasses
+
+    rec = synthetic_recording(gait="sync", duration_s=6.0, seed=8, noise_fraction=0.05)
+    motors = {
+        m: dataclasses.replace(
+            t, position_rad=np.mod(t.position_rad + math.pi, 2 * math.pi) - math.pi
+        )
+        for m, t in rec.motors.items()
+    }
+    assert any(np.abs(np.diff(t.position_rad)).max() > math.pi for t in motors.values())
+    wrapped = dataclasses.replace(rec, motors=motors)
+    a = detect(rec, method=method, online=True)
+    b = detect(wrapped, method=method, online=True)
+    for m in rec.motor_ids:
+        np.testing.assert_array_equal(a.contact[m], b.contact[m])
+
+
 def test_disabled_drive_holds_its_decision() -> None:
     en = BLOCK.enabled.copy()
     en[200:300] = False

@@ -184,7 +184,8 @@ class OnlineCalibrator:
                 if rows.shape[0]:
                     self._warm[j].append(rows)
                 warm = np.concatenate(self._warm[j]) if self._warm[j] else np.zeros((0, 4))
-                turned = np.ptp(warm[:, 1]) if warm.shape[0] else 0.0
+                # (unwrapped: an angle reported modulo a revolution jumps by 2 pi)
+                turned = np.ptp(np.unwrap(warm[:, 1])) if warm.shape[0] else 0.0
                 if warm.shape[0] >= self.warmup_samples and turned >= period:
                     self._start(j, mid, warm)
                     self._warm[j] = []

@@ -121,6 +121,7 @@ UNLOCK_AIR = 0.1
 """The air level is only unlocked if less than this fraction of the last spoke period turned was
 published as air (the state machine has lost the air)."""
 _DIRECTION_DEADBAND_RAD_S = 0.05
+_TURN_RAD = 2.0 * math.pi
 _QSTEP = 0.02  # relative step of the quantile trackers (converged: +-2 % per sample)
 _MAD_TO_SIGMA = 1.4826
 _WARM_MAX = 4096
@@ -305,7 +306,9 @@ class OursCore:
                     cur_prev[i] = c
                 if e:
                     started[i] = True
-                    dphi[i] = abs(pos[i] - pos_prev[i])
+                    # (modulo a turn: an encoder angle reported wrapped to one revolution
+                    # jumps by 2 pi; no wheel turns half a revolution in one sample)
+                    dphi[i] = abs(math.remainder(pos[i] - pos_prev[i], _TURN_RAD))
                 # noise: running median of |dI| (multiplicative quantile tracker), started from
                 # the first nonzero |dI|, with a step that shrinks from 1/2 to _QSTEP so that it
                 # converges within tens of samples whatever the scale
