@@ -59,3 +59,18 @@ def test_columns_are_independent() -> None:
     got = short_contact_filter(x, contact_threshold_samples=5, verification_samples=7)
     for j in range(3):
         np.testing.assert_array_equal(got[:, j], thesis_loop(x[:, j], 5, 7))
+
+
+@settings(max_examples=200, deadline=None)
+@given(cases(), st.integers(1, 12))
+def test_any_block_length_gives_the_same_result(
+    case: tuple[np.ndarray, int, int, list[int]], block_rows: int
+) -> None:
+    x, c_t, t_v, _ = case
+    x2 = np.stack([x, 1 - x], axis=1) if x.size else x.reshape(0, 2)
+    want = short_contact_filter(x2, contact_threshold_samples=c_t, verification_samples=t_v)
+    got = short_contact_filter(
+        x2, contact_threshold_samples=c_t, verification_samples=t_v, block_rows=block_rows
+    )
+    np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(got[:, 0], thesis_loop(x, c_t, t_v))

@@ -5,10 +5,12 @@ temporary directory as canonical HDF5 files (the layout and compression
 :func:`rimless.io.write_recording` uses), chunk by chunk, so even 10 hours never sit in memory.
 Each file is then processed in a fresh interpreter (:mod:`rimless.bench._scaling_worker`): it
 warms up on a small file, calibrates on the first minute, notes its peak resident set, then
-streams the file through :func:`rimless.io.iter_chunks` and the Calculated-Detection's streaming
-cores (front end, decision core, short-contact filter) and reports the time and the growth of
-its peak resident set. Targets: time linear in length (the exponent of a power-law fit of time
-against length at most 1.1) and peak memory at most three times the input file's size.
+streams the file through :func:`rimless.io.iter_chunks` (:data:`CHUNK_SAMPLES` per read) and
+the Calculated-Detection's streaming cores (front end, decision core, short-contact filter),
+fed :data:`~rimless.bench._scaling_worker.FEED_ROWS` rows at a time, counting the decisions as
+they are published, and reports the time and the growth of its peak resident set. Targets: time
+linear in length (the exponent of a power-law fit of time against length at most 1.1) and peak
+memory at most three times the input file's size.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from typing import Any
 import h5py
 import numpy as np
 
+from rimless.bench._scaling_worker import FEED_ROWS
 from rimless.bench.memory import run_isolated
 from rimless.bench.report import Section
 from rimless.bench.synthetic import synthetic_recording
@@ -33,6 +36,7 @@ from rimless.io.layout import DEFAULT_COMPRESSION
 
 __all__ = [
     "CHUNK_SAMPLES",
+    "FEED_ROWS",
     "FULL_LENGTHS_S",
     "QUICK_LENGTHS_S",
     "measure_scaling",
@@ -45,8 +49,8 @@ FULL_LENGTHS_S = (60.0, 600.0, 3600.0, 36000.0)
 QUICK_LENGTHS_S = (60.0, 600.0, 3600.0)
 """``--quick``: up to one hour."""
 CHUNK_SAMPLES = 12_000
-"""Time steps per chunk the pipeline reads (2 minutes at 100 Hz: the chunk's working arrays,
-~10 MiB for six motors, stay below a 10-minute file; longer chunks gain no speed)."""
+"""Time steps per chunk the pipeline reads (2 minutes at 100 Hz, ~1.9 MiB for six motors;
+longer chunks gain no speed). The cores work on :data:`FEED_ROWS` of it at a time."""
 
 _WRITE_CHUNK = 360_000  # time steps generated and written at once (one hour)
 _RATE_HZ = 100.0
@@ -153,7 +157,7 @@ def measure_scaling(*, quick: bool, progress: Callable[[str], None]) -> Section:
                     "n_samples": samples,
                     "file_bytes": size,
                     "raw_bytes": int(result["raw_bytes"]),
-                    "mode": f"chunks of {CHUNK_SAMPLES:,}",
+                    "mode": f"chunks of {CHUNK_SAMPLES:,}, fed {FEED_ROWS:,} rows at a time",
                     "elapsed_s": float(result["elapsed_s"]),
                     "samples_per_s": samples / float(result["elapsed_s"]),
                     "peak_rss_growth_bytes": growth,
@@ -173,6 +177,7 @@ def measure_scaling(*, quick: bool, progress: Callable[[str], None]) -> Section:
         "input": f"synthetic canonical HDF5 (compression {DEFAULT_COMPRESSION!r}, as "
         "rimless.io writes)",
         "chunk_samples": CHUNK_SAMPLES,
+        "feed_rows": FEED_ROWS,
         "rows": rows,
         "time_exponent": exponent,
         "memory_ratio_max": worst,

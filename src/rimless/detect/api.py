@@ -48,13 +48,45 @@ moving samples (and at least one spoke period turned) before a wheel is calibrat
 _STACK_ROWS = 65536  # rows per block when stacking the columns (the writes stay in cache)
 
 
+def _owner(x: np.ndarray) -> object:
+    while isinstance(x.base, np.ndarray):
+        x = x.base
+    return x if x.base is None else x.base
+
+
+def _side_by_side(columns: Sequence[np.ndarray]) -> FloatArray | None:
+    """The columns as a read-only ``(n, len(columns))`` view, if they are equally spaced
+    float64 rows of one array (as :func:`rimless.io.read_recording` reads them); else None."""
+    c0 = columns[0]
+    if c0.dtype != np.float64 or len(columns) < 2:
+        return None
+    base = c0.__array_interface__["data"][0]
+    spacing = columns[1].__array_interface__["data"][0] - base
+    owner = _owner(c0)
+    for j, c in enumerate(columns):
+        if (
+            c.dtype != np.float64
+            or c.strides != c0.strides
+            or c.__array_interface__["data"][0] != base + j * spacing
+            or _owner(c) is not owner
+        ):
+            return None
+    return np.lib.stride_tricks.as_strided(
+        c0, shape=(c0.shape[0], len(columns)), strides=(c0.strides[0], spacing), writeable=False
+    )
+
+
 def _stack_columns(columns: Sequence[np.ndarray]) -> FloatArray:
-    """``np.column_stack(columns)`` as float64, written block of rows by block of rows."""
+    """``np.column_stack(columns)`` as float64, written block of rows by block of rows; a
+    read-only view instead when the columns already lie side by side in one array."""
     if not columns or any(np.ndim(c) != 1 for c in columns):
         return np.column_stack(columns).astype(np.float64, copy=False)
     n = columns[0].shape[0]
     if any(c.shape[0] != n for c in columns):
         return np.column_stack(columns).astype(np.float64, copy=False)  # its own error
+    view = _side_by_side(columns) if n else None
+    if view is not None:
+        return view
     out = np.empty((n, len(columns)), dtype=np.float64)
     for a in range(0, n, _STACK_ROWS):
         b = a + _STACK_ROWS
@@ -64,7 +96,11 @@ def _stack_columns(columns: Sequence[np.ndarray]) -> FloatArray:
 
 
 def stream_input(recording: Recording) -> StreamInput:
-    """The recording's motors as ``(samples, motors)`` arrays, in ``motor_ids`` order."""
+    """The recording's motors as ``(samples, motors)`` arrays, in ``motor_ids`` order.
+
+    The float arrays are read-only views of the recording's own traces when these lie side by
+    side in one array (a recording read by :func:`rimless.io.read_recording`), else copies.
+    """
     ids = recording.motor_ids
     tr = [recording.motors[i] for i in ids]
     return StreamInput(

@@ -167,16 +167,12 @@ class ShortContactFilter:
         return out
 
 
-def _any_before(b: BoolArray, width: int, length: int) -> BoolArray:
-    """``out[i] = b[i - width] | ... | b[i - 1]`` for ``i < length`` (time along axis 0; rows
-    outside ``b`` are False), by doubling: about ``2 log2(width)`` whole-array passes."""
-    if width < 1 or length == 0:
-        return np.zeros((length, *b.shape[1:]), dtype=bool)
-    padded = np.zeros((length + width, *b.shape[1:]), dtype=bool)
-    rows = min(b.shape[0], length)
-    padded[width : width + rows] = b[:rows]
-    # powers[k][i] = padded[i] | ... | padded[i + 2**k - 1]
-    powers = [padded]
+def _window_or(ext: BoolArray, width: int, count: int) -> BoolArray:
+    """``out[i] = ext[i] | ... | ext[i + width - 1]`` for ``i < count`` (``ext`` has at least
+    ``count + width - 1`` rows), by doubling: about ``2 log2(width)`` passes."""
+    if width < 1:
+        return np.zeros((count, *ext.shape[1:]), dtype=bool)
+    powers = [ext]  # powers[k][i] = ext[i] | ... | ext[i + 2**k - 1]
     p = 1
     while 2 * p <= width:
         prev = powers[-1]
@@ -186,26 +182,36 @@ def _any_before(b: BoolArray, width: int, length: int) -> BoolArray:
     offset = 0
     for k in range(len(powers) - 1, -1, -1):
         if width & (1 << k):
-            part = powers[k][offset : offset + length]
+            part = powers[k][offset : offset + count]
             out = part.copy() if out is None else np.bitwise_or(out, part, out=out)
             offset += 1 << k
     assert out is not None
     return out
 
 
+_BLOCK_ROWS = 16384  # rows per pass of short_contact_filter: its temporaries stay in cache
+
+
 def short_contact_filter(
-    contact: ArrayLike, *, contact_threshold_samples: int, verification_samples: int | None = None
+    contact: ArrayLike,
+    *,
+    contact_threshold_samples: int,
+    verification_samples: int | None = None,
+    block_rows: int = _BLOCK_ROWS,
 ) -> UInt8Array:
     """The thesis's short-contact filter over a whole array (time along axis 0), linear time.
 
     Equal to running the thesis loop (module docstring) for every sample of the array, and to
-    :class:`ShortContactFilter` fed the array whole and flushed; computed with whole-array
-    passes over all columns at once. A candidate window starts a new group where no candidate
-    lies fewer than ``c_t`` samples back; group starts and seeds are marked ``2 (a + 1)`` and
-    ``2 (a + 1) + 1`` (a seed that starts a group: the latter), so that along a column the
-    running maximum of the marks is odd exactly where the last seed is no older than the last
-    group start: there a candidate fires. Sample ``j`` is zeroed iff a window fired in
-    ``(j - c_t, j)``.
+    :class:`ShortContactFilter` fed the array whole and flushed; computed with array passes
+    over all columns at once, ``block_rows`` rows at a time (any value gives the same
+    result; the passes' temporaries are that long, carried over between blocks: the last
+    ``c_t - 1`` candidates and fired windows, and the parity of the running maximum below).
+    A candidate window starts a new group where no candidate lies fewer than ``c_t`` samples
+    back; group starts and seeds are marked ``2 (a + 1)`` and ``2 (a + 1) + 1`` (a seed that
+    starts a group: the latter; ``a`` counted from the block's first row, every earlier mark
+    being below the block's), so that along a column the running maximum of the marks is odd
+    exactly where the last seed is no older than the last group start: there a candidate
+    fires. Sample ``j`` is zeroed iff a window fired in ``(j - c_t, j)``.
     """
     x = np.asarray(contact)
     f = ShortContactFilter(
@@ -214,22 +220,47 @@ def short_contact_filter(
     )
     if x.ndim == 0:
         raise ValueError("chunk must have a time axis")
+    if block_rows < 1:
+        raise ValueError(f"block_rows must be >= 1, got {block_rows}")
     c, v = f.c, f.v
     n = x.shape[0]
     n_win = n - v  # windows a = 0 .. n - 1 - v are checked
     if n_win <= 0 or x.size == 0:
         return np.asarray(x != 0, dtype=np.uint8)
-    ones = (x != 0).reshape(n, -1)  # (time, channels)
-    cand = ~ones[c : c + n_win]  # C_orig[a + c] == 0
-    seed = cand & ~ones[:n_win]  # ... and C_orig[a] == 0
-    event = cand & ~_any_before(cand, c - 1, n_win)  # group starts
-    event |= seed
-    dtype = np.int32 if 2 * n_win + 3 < 2**31 else np.int64
-    marks = np.arange(2, 2 * n_win + 2, 2, dtype=dtype)[:, None] * event
-    marks += seed
-    np.maximum.accumulate(marks, axis=0, out=marks)
-    fired = (marks & 1).astype(bool)
-    fired &= cand
-    keep = ~_any_before(fired, c - 1, n)  # zeroed: a window fired in (j - c, j)
-    keep &= ones
+    flat = x.reshape(n, -1)  # (time, channels)
+    k = flat.shape[1]
+    h = c - 1  # rows back that a group start and a zeroed sample look at
+    rows = min(block_rows, n)
+    # marks within a block: 2 (i + 1) (+ 1 for a seed) at the block's row i, every column
+    ramp = np.repeat(np.arange(2, 2 * rows + 2, 2, dtype=np.int64), k).reshape(rows, k)
+    ramp = ramp.astype(np.int32) if 2 * rows + 3 < 2**31 else ramp
+    keep = np.empty((n, k), dtype=bool)
+    prev_cand = np.zeros((h, k), dtype=bool)  # candidates a0 - h .. a0 - 1 (none before 0)
+    prev_fired = np.zeros((h, k), dtype=bool)
+    odd = np.zeros(k, dtype=ramp.dtype)  # parity of the running maximum so far (0: none)
+    for a0 in range(0, n, block_rows):
+        a1 = min(n, a0 + block_rows)
+        w1 = min(a1, n_win)  # windows of this block: a0 .. w1 - 1
+        fired = np.zeros((a1 - a0, k), dtype=bool)
+        if w1 > a0:
+            m = w1 - a0
+            cand = flat[a0 + c : w1 + c] == 0  # C_orig[a + c] == 0
+            seed = cand & (flat[a0:w1] == 0)  # ... and C_orig[a] == 0
+            ext = np.concatenate([prev_cand, cand])
+            event = cand & ~_window_or(ext, h, m)  # group starts
+            event |= seed
+            marks = np.multiply(ramp[:m], event, dtype=ramp.dtype)
+            marks += seed
+            # an earlier block's marks are below every mark here, so only their parity
+            # carries over: it enters as the first row's floor
+            np.maximum(marks[0], odd, out=marks[0])
+            np.maximum.accumulate(marks, axis=0, out=marks)
+            np.bitwise_and(marks, 1, out=marks)
+            odd = marks[-1].copy()
+            np.logical_and(marks, cand, out=fired[:m])
+            prev_cand = ext[ext.shape[0] - h :]
+        extf = np.concatenate([prev_fired, fired])
+        zeroed = _window_or(extf, h, a1 - a0)  # a window fired in (j - c, j)
+        np.logical_and(~zeroed, flat[a0:a1] != 0, out=keep[a0:a1])
+        prev_fired = extf[extf.shape[0] - h :]
     return keep.reshape(x.shape).view(np.uint8)

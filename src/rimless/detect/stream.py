@@ -113,10 +113,18 @@ class DelayLine:
             if x.shape[0] == 0:
                 return x.copy()
             self._buf = np.repeat(x[:1], self.delay, axis=0)
-        ext = np.concatenate([self._buf, x], axis=0)
-        out = ext[: x.shape[0]]
-        self._buf = ext[x.shape[0] :]
-        return out.copy()
+        m, d = x.shape[0], self.delay
+        if m < d:
+            ext = np.concatenate([self._buf, x], axis=0)
+            self._buf = ext[m:]
+            return ext[:m].copy()
+        # the held rows, then the chunk less its last d rows (which are held next): what
+        # concatenating and cutting gives, without the concatenated copy
+        out = np.empty((m, *x.shape[1:]), dtype=np.result_type(self._buf, x))
+        out[:d] = self._buf
+        out[d:] = x[: m - d]
+        self._buf = x[m - d :].copy()
+        return out
 
     def flush(self) -> np.ndarray:
         """The rows still held."""

@@ -27,11 +27,16 @@ import numpy as np
 
 from rimless._typing import BoolArray, FloatArray, UInt8Array
 from rimless.detect.calibration import WheelCalibration, calibrated_currents_columns
-from rimless.detect.modelterms import model_terms_columns
+from rimless.detect.modelterms import ColumnModel, model_terms_columns
 from rimless.detect.shortcontact import ShortContactFilter, short_contact_filter
 from rimless.detect.stream import DelayLine, StreamInput, StreamOutput
 from rimless.params import Params
-from rimless.signal import StreamingSavgol, savgol_delay_samples, savgol_smooth_many
+from rimless.signal import (
+    StreamingSavgol,
+    savgol_delay_samples,
+    savgol_smooth_blocks,
+    savgol_smooth_many,
+)
 
 if TYPE_CHECKING:
     from rimless.detect.adaptive import OnlineCalibrator
@@ -169,7 +174,7 @@ def window_sums(x: FloatArray, width: int) -> FloatArray:
         size = 1 << k
         if width & size:
             part = powers[k][offset : offset + n]
-            out = part.copy() if out is None else out + part
+            out = part.copy() if out is None else np.add(out, part, out=out)
             offset += size
     assert out is not None
     return out
@@ -197,19 +202,29 @@ class CalculatedCore:
 
     def process(self, current: FloatArray, free: FloatArray, contact: FloatArray) -> UInt8Array:
         """Next rows in; row k decides sample k - h_t (0 before the first)."""
-        d = np.abs(current - free) - np.abs(current - contact)
-        m = d.shape[0]
-        out = np.zeros(d.shape, dtype=np.uint8)
+        m = current.shape[0]
+        out = np.zeros(current.shape, dtype=np.uint8)
         if m == 0:
             return out
+        h = self.h
         if self._hist is None:
-            self._hist = np.repeat(d[:1], self.h, axis=0)
-        ext = np.concatenate([self._hist, d], axis=0)
-        width = 2 * self.h + 1
+            first = np.abs(current[:1] - free[:1]) - np.abs(current[:1] - contact[:1])
+            self._hist = np.repeat(first, h, axis=0)
+        # ext = [history, |I_r - I_f| - |I_r - I_c|], the differences written in place
+        ext = np.empty((self._hist.shape[0] + m, *current.shape[1:]))
+        k = self._hist.shape[0]
+        ext[:k] = self._hist
+        d = np.subtract(current, free, out=ext[k:])
+        np.abs(d, out=d)
+        term = current - contact
+        d -= np.abs(term, out=term)
+        width = 2 * h + 1
         count = ext.shape[0] - width + 1
-        if count > 0:
-            out[m - count :] = window_sums(ext, width) >= 0.0
-        self._hist = ext[max(ext.shape[0] - 2 * self.h, 0) :]
+        # row blocks: each window's sum is the same tree of additions (window_sums)
+        for a in range(0, max(count, 0), _CORE_BLOCK_ROWS):
+            b = min(count, a + _CORE_BLOCK_ROWS)
+            out[m - count + a : m - count + b] = window_sums(ext[a : b + width - 1], width) >= 0.0
+        self._hist = ext[max(ext.shape[0] - 2 * h, 0) :].copy()
         return out
 
     def flush(self, motors: int) -> UInt8Array:
@@ -243,7 +258,11 @@ class CalculatedCore:
             b = min(n, a + _CORE_BLOCK_ROWS)
             lo, hi = max(a - h, 0), min(b + h, n)
             sl = slice(lo, hi)
-            d = np.abs(current[sl] - free[sl]) - np.abs(current[sl] - contact[sl])
+            # |I_r - I_f| - |I_r - I_c|, in place
+            d = np.subtract(current[sl], free[sl])
+            np.abs(d, out=d)
+            term = np.subtract(current[sl], contact[sl])
+            d -= np.abs(term, out=term)
             parts = [d]
             if a - h < 0:
                 parts.insert(0, np.repeat(d[:1], h - a, axis=0))
@@ -270,7 +289,7 @@ class ThesisBackEnd:
             verification_samples=settings.verification_samples,
         )
         self.delay_samples = self.core.delay_samples + self.filter.delay_samples
-        self._traces = DelayLine(self.delay_samples)
+        self._traces = tuple(DelayLine(self.delay_samples) for _ in range(3))
         self._enabled = DelayLine(self.core.delay_samples)
         self._motors = 0
 
@@ -293,8 +312,10 @@ class ThesisBackEnd:
             c = self.core.process(current, free, contact)
         c &= self._enabled.process(enabled).astype(np.uint8)
         decided = self.filter.process(c)
-        tr = self._traces.process(np.stack([current, free, contact], axis=-1))
-        return StreamOutput(decided, decided.astype(np.float64), tr[..., 0], tr[..., 1], tr[..., 2])
+        cur_d, free_d, contact_d = (
+            line.process(x) for line, x in zip(self._traces, (current, free, contact), strict=True)
+        )
+        return StreamOutput(decided, decided.astype(np.float64), cur_d, free_d, contact_d)
 
     def flush(self) -> StreamOutput:
         """The held decisions at the end of the data."""
@@ -306,9 +327,11 @@ class ThesisBackEnd:
         rows = self.filter.process(c) if c.shape[0] else np.zeros((0, m), dtype=np.uint8)
         tail = self.filter.flush()
         decided = np.concatenate([rows, tail.reshape(-1, m)], axis=0)
-        tr = self._traces.flush()
-        tr = tr.reshape(-1, m, 3)[-decided.shape[0] :] if decided.shape[0] else tr.reshape(0, m, 3)
-        return StreamOutput(decided, decided.astype(np.float64), tr[..., 0], tr[..., 1], tr[..., 2])
+        k = decided.shape[0]
+        cur_d, free_d, contact_d = (
+            line.flush().reshape(-1, m)[-k:] if k else np.zeros((0, m)) for line in self._traces
+        )
+        return StreamOutput(decided, decided.astype(np.float64), cur_d, free_d, contact_d)
 
     def whole(
         self, current: FloatArray, free: FloatArray, contact: FloatArray, enabled: BoolArray
@@ -324,7 +347,8 @@ class ThesisBackEnd:
             c = self.core.process(current, free, contact)
         else:
             c = self.core.whole(current, free, contact)
-        c &= np.asarray(enabled, dtype=np.uint8)
+        en = np.asarray(enabled)
+        c &= en.view(np.uint8) if en.dtype == np.bool_ else en.astype(np.uint8)  # bool: 0/1
         # the stream's filter first sees the core's delay_samples placeholder rows (0): a
         # contact at the very start is bounded by them, so the offline form feeds them too
         lead = self.core.delay_samples
@@ -338,6 +362,7 @@ class ThesisBackEnd:
 
 
 _MODEL_BLOCK_ROWS = 8192  # rows per model evaluation: its temporaries stay in cache
+_MIN_MODEL_ROWS = 256  # fewest rows per in-place model pass of a chunk (the call overhead)
 
 
 class ThesisFrontEnd:
@@ -375,6 +400,7 @@ class ThesisFrontEnd:
         self._en = DelayLine(self.delay_samples)
         self.last_tube: tuple[FloatArray, FloatArray] | None = None
         """Online with a calibrator: the Static tube ``(b_l, b_u)`` of the last rows."""
+        self._fused: ColumnModel | None = None
 
     def _filters(self) -> tuple[StreamingSavgol, StreamingSavgol, StreamingSavgol]:
         # built on first use: the offline form never needs them
@@ -387,12 +413,49 @@ class ThesisFrontEnd:
             )
         return self._sg
 
+    def _column_model(self) -> ColumnModel | None:
+        # the physical variant's in-place form, built on first use (bit for bit the same)
+        if self.variant != "physical":
+            return None
+        if self._fused is None:
+            d = self.params.drive
+            k_t, iota = d.torque_constant_nm_per_a, d.gear_ratio
+            ws = self.wheels
+            self._fused = ColumnModel(
+                self.params,
+                self.motor_ids,
+                gain=np.array([x.gain for x in ws]),
+                offset_a=np.array([x.offset_a for x in ws]),
+                coulomb_a=np.array([x.gain * x.coulomb_friction_nm / k_t for x in ws]),
+                viscous_a_s_per_rad=np.array(
+                    [x.gain * x.viscous_friction_nm_s_per_rad * iota / k_t for x in ws]
+                ),
+            )
+        return self._fused
+
     def model(
         self, position: FloatArray, velocity: FloatArray, acceleration: FloatArray
     ) -> tuple[FloatArray, FloatArray]:
-        """Calibrated (I_f, I_c) per motor column (all motors at once, in row blocks)."""
-        free = np.empty_like(velocity)
-        contact = np.empty_like(velocity)
+        """Calibrated (I_f, I_c) per motor column (all motors at once, in row blocks).
+
+        Bit for bit :func:`~rimless.detect.calibration.calibrated_currents_columns` at the
+        angle ``position + refs``; the physical variant through :class:`ColumnModel`.
+        """
+        free = np.empty(velocity.shape)
+        contact = np.empty(velocity.shape)
+        fused = self._column_model()
+        if fused is not None and velocity.ndim == 2 and velocity.shape[1] == fused.motors:
+            fused.evaluate(
+                position,
+                velocity,
+                acceleration,
+                free_out=free,
+                contact_out=contact,
+                angle_offset_rad=self.refs,
+                # a short chunk (streaming) gets work arrays a fraction of its length
+                block_rows=min(fused.block_rows, max(_MIN_MODEL_ROWS, velocity.shape[0] // 4)),
+            )
+            return free, contact
         for a in range(0, velocity.shape[0], _MODEL_BLOCK_ROWS):
             b = a + _MODEL_BLOCK_ROWS
             free[a:b], contact[a:b] = calibrated_currents_columns(
@@ -422,12 +485,33 @@ class ThesisFrontEnd:
         return cur, rows.free_a, rows.contact_a, en & rows.ready
 
     def offline(self, block: StreamInput) -> tuple[FloatArray, FloatArray, FloatArray, BoolArray]:
-        """Offline: centred filters over the whole recording (FFT, :func:`savgol_smooth_many`)."""
+        """Offline: centred filters over the whole recording (FFT, :func:`savgol_smooth_many`).
+
+        The physical variant evaluates the model on the filtered velocity and acceleration
+        block by block as :func:`savgol_smooth_blocks` yields them (never held whole); the
+        values are those of :meth:`model` on the whole filtered signals.
+        """
         s = self.settings
         w, o, d = s.window, s.order, self.delta_s
         (cur,) = savgol_smooth_many(block.current_a, derivs=(0,), window=w, order=o, delta_s=d)
-        vel, acc = savgol_smooth_many(
-            block.velocity_rad_s, derivs=(0, 1), window=w, order=o, delta_s=d
-        )
-        free, contact = self.model(block.position_rad, vel, acc)
+        fused = self._column_model()
+        vel_in = block.velocity_rad_s
+        if fused is None or vel_in.ndim != 2 or vel_in.shape[1] != fused.motors:
+            vel, acc = savgol_smooth_many(vel_in, derivs=(0, 1), window=w, order=o, delta_s=d)
+            free, contact = self.model(block.position_rad, vel, acc)
+            return cur, free, contact, block.enabled
+        free = np.empty(vel_in.shape)
+        contact = np.empty(vel_in.shape)
+        pos = block.position_rad
+        for lo, hi, (v, a) in savgol_smooth_blocks(
+            vel_in, derivs=(0, 1), window=w, order=o, delta_s=d
+        ):
+            fused.evaluate(
+                pos[lo:hi],
+                v,
+                a,
+                free_out=free[lo:hi],
+                contact_out=contact[lo:hi],
+                angle_offset_rad=self.refs,
+            )
         return cur, free, contact, block.enabled

@@ -58,6 +58,7 @@ __all__ = [
 
 CONTACTS_FORMAT_NAME = "rimless-contacts"
 _RESERVED_ATTRS = frozenset({"sample_rate_hz", "format", "format_version"})
+_SHARED_KINDS = ("current", "position", "velocity")  # read into one array per kind
 _SAMPLES_FOR_RATE = 10_001
 
 
@@ -249,7 +250,8 @@ class _H5Reader:
         if spec.unit == "index":
             assert spec.rate_hz
             return values / spec.rate_hz
-        return values * TIME_UNITS[spec.unit]
+        factor = TIME_UNITS[spec.unit]
+        return values if factor == 1.0 else values * factor  # x * 1.0 is x: no copy
 
     def _signal(self, col: _Column, start: int, stop: int) -> np.ndarray:
         raw = col.read(start, stop)
@@ -271,18 +273,54 @@ class _H5Reader:
             raise RecordingError(f"{self.source}: {where}: probability outside [0, 1]")
         return values
 
+    def _signal_into(self, col: _Column, start: int, stop: int, out: FloatArray) -> FloatArray:
+        """:meth:`_signal` of a float signal, read into ``out`` (a contiguous row)."""
+        spec = col.spec
+        assert isinstance(spec, SignalSpec)
+        ds = col.dataset
+        if spec.field is None and spec.column is None and ds.dtype == np.float64 and stop > start:
+            ds.read_direct(out, source_sel=np.s_[start:stop])  # no intermediate array
+        else:
+            out[...] = col.read(start, stop)
+        check_finite(out, source=self.source, key=spec.describe())
+        if col.factor != 1.0:
+            out *= col.factor
+        return out
+
+    def _float_columns(self, start: int, stop: int) -> dict[tuple[str, str], FloatArray]:
+        """current, position and velocity of every motor, each kind read into one
+        ``(motors, samples)`` array whose rows are the motors' traces: consumers that want
+        the motors side by side (:func:`rimless.detect.stream_input`) then view it, no copy."""
+        out: dict[tuple[str, str], FloatArray] = {}
+        motors = list(self.mapping.motors)
+        for kind in _SHARED_KINDS:
+            ids = [m for m in motors if kind in self.mapping.motors[m]]
+            if not ids:
+                continue
+            buf = np.empty((len(ids), stop - start), dtype=np.float64)
+            for j, motor_id in enumerate(ids):
+                col = self.columns[(motor_id, kind)]
+                out[(motor_id, kind)] = self._signal_into(col, start, stop, buf[j])
+        return out
+
     def read(self, start: int, stop: int) -> Recording:
         t = self._time(start, stop)
         check_time(t, source=self.source, key=self.time.spec.describe(), offset=start)
         motors = {}
+        shared = self._float_columns(start, stop)
         for motor_id, signals in self.mapping.motors.items():
-            values = {k: self._signal(self.columns[(motor_id, k)], start, stop) for k in signals}
+            values = {
+                k: shared[(motor_id, k)]
+                if (motor_id, k) in shared
+                else self._signal(self.columns[(motor_id, k)], start, stop)
+                for k in signals
+            }
             enabled = values.get("enabled")
             motors[motor_id] = MotorTrace(
                 current_a=values["current"],
                 position_rad=values["position"],
                 velocity_rad_s=values["velocity"],
-                enabled=None if enabled is None else enabled.astype(bool),
+                enabled=None if enabled is None else _as_bool(enabled),
                 velocity_command_rad_s=values.get("velocity_command"),
             )
         groups: dict[str, dict[str, np.ndarray]] = {}
@@ -299,10 +337,17 @@ class _H5Reader:
             contact=groups["contact"],
             contact_probability=groups["contact_probability"],
             ground_truth_contact=groups["ground_truth_contact"],
-            valid=None if valid is None else valid.astype(bool),
+            valid=None if valid is None else _as_bool(valid),
             attrs=self.attrs,
             source=self.source,
         )
+
+
+def _as_bool(values: np.ndarray) -> np.ndarray:
+    """0/1 uint8 (checked by ``check_binary``) as bool: a view of the fresh read, no copy."""
+    if values.dtype == np.uint8 and values.flags.c_contiguous:
+        return values.view(np.bool_)
+    return values.astype(bool)
 
 
 def _reader(f: h5py.File, mapping: RecordingMapping | None, *, source: str) -> _H5Reader:

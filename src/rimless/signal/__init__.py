@@ -18,6 +18,7 @@ from rimless.signal.savgol import (
     effective_window,
     savgol_delay_samples,
     savgol_smooth,
+    savgol_smooth_blocks,
     savgol_smooth_many,
 )
 from rimless.signal.streaming import EvaluateAt, SavgolState, StreamingSavgol
@@ -35,5 +36,6 @@ __all__ = [
     "savgol_acceleration",
     "savgol_delay_samples",
     "savgol_smooth",
+    "savgol_smooth_blocks",
     "savgol_smooth_many",
 ]

@@ -8,7 +8,7 @@ online decision made from it lags by that many samples: 25 samples = 250 ms at 1
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 from scipy import fft as sp_fft
@@ -23,6 +23,7 @@ __all__ = [
     "effective_window",
     "savgol_delay_samples",
     "savgol_smooth",
+    "savgol_smooth_blocks",
     "savgol_smooth_many",
 ]
 
@@ -114,8 +115,14 @@ def savgol_delay_samples(window: int, *, causal: bool) -> int:
     return 0 if causal else (window - 1) // 2
 
 
+def _direct(x: FloatArray, window: int, order: int, deriv: int, delta_s: float) -> FloatArray:
+    out = savgol_filter(x, window, order, deriv=deriv, delta=delta_s, axis=0, mode="interp")
+    return np.asarray(out, dtype=np.float64)
+
+
 _FFT_LENGTH = 4096  # overlap-save block length (fastest of 1024-8192 on the reference machine)
-_FFT_GROUP = 64  # blocks transformed at once (a few MiB: stays in cache)
+_FFT_GROUP_VALUES = 1 << 16  # samples (all channels) transformed at once: the group's input,
+# spectrum and outputs (~1 MiB each at 64 Ki values) stay in the second-level cache
 
 
 def savgol_smooth_many(
@@ -134,7 +141,39 @@ def savgol_smooth_many(
     interior agrees with it to FFT rounding, about 1e-15 of the signal's magnitude per
     derivative (``delta_s ** -deriv`` times that for a derivative). Signals shorter than two
     windows are filtered directly. Several times faster than ``scipy.signal.savgol_filter``
-    for the thesis's window of 51.
+    for the thesis's window of 51. The outputs of :func:`savgol_smooth_blocks`, assembled.
+    """
+    values = np.asarray(x, dtype=np.float64)
+    outs: list[FloatArray] | None = None
+    for lo, hi, ys in savgol_smooth_blocks(
+        values, derivs=derivs, window=window, order=order, delta_s=delta_s
+    ):
+        if outs is None:
+            outs = [np.empty(values.shape, dtype=np.float64) for _ in derivs]
+        for out, y in zip(outs, ys, strict=True):
+            out[lo:hi] = y
+    if outs is None:  # no rows
+        return tuple(values.copy() for _ in derivs)
+    return tuple(outs)
+
+
+def savgol_smooth_blocks(
+    x: ArrayLike,
+    *,
+    derivs: Sequence[int],
+    window: int = DEFAULT_WINDOW,
+    order: int = DEFAULT_ORDER,
+    delta_s: float = DEFAULT_DELTA_S,
+) -> Iterator[tuple[int, int, tuple[FloatArray, ...]]]:
+    """:func:`savgol_smooth_many` one block of rows at a time: ``(start, stop, outputs)``.
+
+    The blocks cover the rows of ``x`` once each (in no promised order); ``outputs`` holds,
+    per ``deriv``, rows ``start:stop`` of :func:`savgol_smooth_many`'s result, bit for bit,
+    as arrays that are valid until the next block is drawn (they may be reused). So a caller
+    that consumes the filtered signal block by block (e.g. a model evaluated on it) never
+    holds it whole. Interior blocks are the overlap-save blocks: transformed a few at a time
+    straight from ``x`` (only a group that runs past the end is copied and zero-padded), so
+    the working set is a fixed few MiB whatever the length, and smaller for a short signal.
     """
     for d in derivs:
         _check(window, order, d, delta_s)
@@ -144,42 +183,71 @@ def savgol_smooth_many(
     if values.ndim == 0:
         raise ValueError("x must have a time axis")
     n = values.shape[0]
+    if n == 0:
+        return
     if n < 2 * window or window < 3:
-        return tuple(
-            savgol_smooth(values, window=window, order=order, deriv=d, delta_s=delta_s)
-            for d in derivs
+        yield (
+            0,
+            n,
+            tuple(
+                savgol_smooth(values, window=window, order=order, deriv=d, delta_s=delta_s)
+                for d in derivs
+            ),
         )
+        return
     half = (window - 1) // 2
+    # the ends: the polynomial of the first or last full window (savgol_smooth's values)
+    head, tail = values[:window], values[n - window :]
+    for lo, rows, kept in ((0, head, slice(None, half)), (n - half, tail, slice(-half, None))):
+        yield lo, lo + half, tuple(_direct(rows, window, order, d, delta_s)[kept] for d in derivs)
     nfft = max(_FFT_LENGTH, 2 * window)
     step = nfft - window + 1  # outputs per block
     channels = values.shape[1:]
+    width = int(np.prod(channels, dtype=np.int64))
     lead = (-1,) + (1,) * len(channels)
+    # each filter's spectrum repeated along the channels: a product over whole contiguous
+    # rows (broadcasting it along a short last axis makes numpy loop over that axis alone)
     spectra = [
-        sp_fft.rfft(
-            savgol_coeffs(window, order, deriv=d, delta=delta_s, use="dot")[::-1], nfft
-        ).reshape(lead)
+        np.ascontiguousarray(
+            np.broadcast_to(
+                sp_fft.rfft(
+                    savgol_coeffs(window, order, deriv=d, delta=delta_s, use="dot")[::-1], nfft
+                ).reshape(lead),
+                (nfft // 2 + 1, *channels),
+            )
+        )
         for d in derivs
     ]
-    outs = [np.empty_like(values) for _ in derivs]
-    blocks = -(-(n - window + 1) // step)
-    padded = np.zeros((blocks * step + window - 1, *channels))
-    padded[:n] = values
-    stride0 = padded.strides[0]
-    for g0 in range(0, blocks, _FFT_GROUP):
-        g1 = min(blocks, g0 + _FFT_GROUP)
+    blocks = -(-(n - window + 1) // step)  # block k reads rows k step .. k step + nfft - 1
+    inside = max(0, (n - nfft) // step + 1)  # blocks that end within x
+    group = max(1, _FFT_GROUP_VALUES // (nfft * max(width, 1)))
+    product: np.ndarray | None = None
+    for g0 in range(0, blocks, group):
+        g1 = min(blocks, g0 + group)
+        if g1 <= inside:
+            src, first = values, g0 * step
+        else:  # the group reaches past the end: a zero-padded copy of its rows
+            src = np.zeros(((g1 - g0) * step + window - 1, *channels))
+            src[: n - g0 * step] = values[g0 * step :]
+            first = 0
         seg = np.lib.stride_tricks.as_strided(
-            padded[g0 * step :],
+            src[first:],
             shape=(g1 - g0, nfft, *channels),
-            strides=(step * stride0, *padded.strides),
+            strides=(step * src.strides[0], *src.strides),
             writeable=False,
         )
         spectrum = sp_fft.rfft(seg, axis=1)
-        lo, hi = g0 * step + half, min(g1 * step + half, n - half)
-        for h, out in zip(spectra, outs, strict=True):
-            y = sp_fft.irfft(spectrum * h, nfft, axis=1)[:, window - 1 :]
-            out[lo:hi] = y.reshape(-1, *channels)[: hi - lo]
-    for d, out in zip(derivs, outs, strict=True):
-        kw = {"deriv": d, "delta": delta_s, "axis": 0, "mode": "interp"}
-        out[:half] = savgol_filter(values[:window], window, order, **kw)[:half]
-        out[n - half :] = savgol_filter(values[n - window :], window, order, **kw)[window - half :]
-    return tuple(outs)
+        ys = []
+        for k, h in enumerate(spectra):
+            if k == len(spectra) - 1:
+                product = np.multiply(spectrum, h, out=spectrum)
+            else:
+                if product is None or product.shape != spectrum.shape:
+                    product = np.empty_like(spectrum)
+                np.multiply(spectrum, h, out=product)
+            ys.append(sp_fft.irfft(product, nfft, axis=1, overwrite_x=True)[:, window - 1 :])
+        product = None if product is spectrum else product
+        for b in range(g1 - g0):
+            lo = (g0 + b) * step + half
+            hi = min(lo + step, n - half)
+            yield lo, hi, tuple(y[b, : hi - lo] for y in ys)

@@ -172,10 +172,11 @@ class StreamingSavgol:
         if count:
             start = n_seen + n_warm - w + 1 - offset
             c = self.coefficients
-            acc = c[0] * ext[start : start + count]
+            # written in place into the output (the same products and sums, in the same order)
+            acc = np.multiply(c[0], ext[start : start + count], out=out[n_warm:])
+            term = np.empty_like(acc)
             for j in range(1, w):
-                acc += c[j] * ext[start + j : start + j + count]
-            out[n_warm:] = acc
+                acc += np.multiply(c[j], ext[start + j : start + j + count], out=term)
         keep = min(n_seen + m, w - 1)
         new_history = ext[ext.shape[0] - keep :].copy()
         self._state = SavgolState(n_seen=n_seen + m, history=new_history)
