@@ -181,6 +181,22 @@ def test_phase_map_predicts_learnt_transitions() -> None:
     assert errors.size <= edges.size
 
 
+def test_phase_map_fit_band_does_not_narrow_with_the_smoothing() -> None:
+    # noise as large as half the contact amplitude (current gain 0.1): the classification
+    # smooths the template over a wider window, which narrows its noise band; the fit test keeps
+    # the band of the [1, 2, 1] / 4 smoothing (else it alarms on the noise smoothed away)
+    spc = BINS
+    pos, _, cur = _gait(12, spc, noise=0.5, seed=11)
+    pm = PhaseMap(1, N, crossing_margin=3.0)
+    _run(pm, pos, cur, sigma=0.5)
+    classify_band = np.array(pm._th[0])
+    fit_band = np.array(pm._th_fit[0])
+    floor = 0.1  # MAP_BAND_FRACTION x the contact amplitude 1
+    assert (classify_band > floor).any()  # the noise band, not the floor, sets it here
+    assert np.all(fit_band >= classify_band)
+    assert np.any(fit_band > 1.5 * classify_band)
+
+
 def test_phase_map_never_learnt_has_no_weight() -> None:
     pm = PhaseMap(2, N, crossing_margin=3.0)
     assert not pm.reliable.any()

@@ -358,6 +358,7 @@ class PhaseMap:
         self._stamp = [[0.0] * bins for _ in range(2 * motors)]
         self._th = [[0.0] * bins for _ in range(2 * motors)]
         self._smoothed = [[0.0] * bins for _ in range(2 * motors)]
+        self._th_fit = [[0.0] * bins for _ in range(2 * motors)]
         # templates per wheel and direction of rotation (slot 2 i forwards, 2 i + 1 backwards)
         self._slot = [2 * i for i in range(motors)]
         self._labels = [[0] * bins for _ in range(motors)]
@@ -500,7 +501,7 @@ class PhaseMap:
             w_sq = self._w2[slot][b_cur] * f * f
             var_t = w_sq / (w * w) if w > 0.0 else 1.0
             var_x = max(self._var[slot][b_cur], sig * sig)
-            th = max(self._th[slot][b_cur], MAP_BAND_FRACTION * float(amp[i]))
+            th = max(self._th_fit[slot][b_cur], MAP_BAND_FRACTION * float(amp[i]))
             s2 = max(var_x * (1.0 + var_t) + th * th, 1e-300)
             # a slow common offset (drift of the air level) is not a contradiction of the map
             e = xi - self._mu[slot][b_cur]
@@ -591,6 +592,10 @@ class PhaseMap:
         self._smoothed[slot] = t.tolist()
         th = np.maximum((MAP_K_SIGMA * noise_factor) * se, band)
         self._th[slot] = th.tolist()
+        # the fit test's band: the template's own noise band at the [1, 2, 1] / 4 smoothing,
+        # whatever smoothing the classification needed (a wider one narrows the band, and the
+        # test would alarm on the noise it smooths away)
+        self._th_fit[slot] = np.maximum((MAP_K_SIGMA * _SMOOTH_NOISE) * se, band).tolist()
         slope = max(amp, band, 1e-300) / self._sin_pin
         scale = self.crossing_margin * 2.0 / slope / self.bin_rad
         min_air = self.bins // AIR_LEVEL_BINS
