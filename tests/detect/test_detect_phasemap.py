@@ -45,14 +45,22 @@ def test_classify_template_shallow_negative_end() -> None:
     # the stance's negative end is within the band (noise, or load taken over by the other
     # wheels): the band run after the positive lobe is entered and left above; the stance goes
     # on while the template is below the air level and ends at the step back up to it
+    # (the gravity torque of the body falling forward grows towards liftoff: a descent)
     t = np.concatenate([np.zeros(30), np.full(20, 1.0), np.linspace(0.05, -0.05, 6)])
-    t = np.concatenate([t, np.full(14, -0.05), np.zeros(26)])  # stance: bins 30..69
+    t = np.concatenate([t, np.linspace(-0.05, -0.09, 14), np.zeros(26)])  # stance: bins 30..69
     th = np.full(t.size, 0.1)
     lab = classify_template(
         t, th, crossing_scale_bins=1e3, dip_scale_bins=1e3
     )  # every band run is "short"
     expect = np.zeros(t.size, dtype=np.uint8)
     expect[30:70] = 1
+    np.testing.assert_array_equal(lab, expect)
+    # a flat stretch below the air level is no negative end: the air, with the level a little
+    # high (e.g. after the impact peak of a fast synchronous gait)
+    flat = np.concatenate([np.zeros(30), np.full(20, 1.0), np.full(40, -0.05), np.zeros(6)])
+    lab = classify_template(flat, th, crossing_scale_bins=1.0, dip_scale_bins=1.0)
+    expect = np.zeros(flat.size, dtype=np.uint8)
+    expect[30:50] = 1
     np.testing.assert_array_equal(lab, expect)
     # without the fall below the air level (a dip between two lobes): the short-run rule
     dip = np.concatenate([np.zeros(30), np.full(20, 1.0), np.full(6, 0.05), np.full(20, 1.0)])

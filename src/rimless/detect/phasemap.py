@@ -61,6 +61,7 @@ __all__ = [
     "MAP_K_SIGMA",
     "MAP_MEMORY_SPOKES",
     "MIN_VISITS",
+    "NEGATIVE_END_DESCENT",
     "OFFSET_SPOKES",
     "REFRESH_PER_SPOKE",
     "RELEARN_SPOKES",
@@ -112,6 +113,12 @@ LOW_FLAT_FRACTION = 0.25
 fraction of the spoke period."""
 RELEARN_SPOKES = 1.0
 """After an alarm the map is used again once it has fitted for this many spoke periods."""
+NEGATIVE_END_DESCENT = 0.25
+"""A stance's negative end within the band (:func:`classify_template`) must descend along its
+bins by more than this fraction of the band half-width (the means of its first and last thirds):
+the body falling forward drives the wheel with a gravity torque that grows towards liftoff; a
+flat stretch below the air level is the air with the level set a little too high (after the
+impact peak of a fast synchronous gait the map labelled whole air phases contact)."""
 REFRESH_PER_SPOKE = 4
 """The template is re-classified this many times per spoke period turned (one wheel a tick)."""
 SMOOTH_BAND_FRACTION = 0.15
@@ -262,11 +269,23 @@ def classify_template(
                     if score > best:
                         best = score
                         stop = j + 1
+                if stop >= 0 and not _descends(xl, up, stop, NEGATIVE_END_DESCENT * th_run):
+                    stop = -1
         if stop >= 0:
             fill(a, stop)
         elif e - a <= (crossing_scale_bins if before != after else dip_scale_bins) * th_run:
             fill(a, e)
     return out
+
+
+def _descends(values: list[float], start: int, stop: int, by: float) -> bool:
+    # the mean of the last third of bins [start, stop) (circularly) below the mean of the first
+    # third by more than `by`
+    b = len(values)
+    k = max((stop - start) // 3, 1)
+    first = sum(values[j % b] for j in range(start, start + k)) / k
+    last = sum(values[j % b] for j in range(stop - k, stop)) / k
+    return first - last > by
 
 
 def flat_level(template: np.ndarray, threshold: np.ndarray, *, min_bins: float) -> float | None:
