@@ -16,6 +16,7 @@ def tiny(monkeypatch: pytest.MonkeyPatch) -> None:
     """Shrink the quick run to seconds: the pipeline is the same, the inputs tiny."""
     monkeypatch.setattr(quality, "QUICK_RUNS", 1)
     monkeypatch.setattr(quality, "QUICK_DURATION_S", 4.0)
+    monkeypatch.setattr(quality, "QUICK_GENERALIZATION_RUNS", 1)
     monkeypatch.setattr(scaling, "QUICK_LENGTHS_S", (30.0, 60.0))
     monkeypatch.setattr(scaling, "CHUNK_SAMPLES", 2_000)
     monkeypatch.setattr(throughput, "QUICK_STEPS", 8_000)
@@ -49,6 +50,23 @@ def test_bench_quick_json_has_the_keys(tmp_path: Path, capsys: pytest.CaptureFix
     assert "Targets" in capsys.readouterr().out
     # an existing JSON is not overwritten without --force, before any work is done
     assert main(["bench", "--quick", "--json", str(out), "--only", "quality"]) == 2
+
+
+@pytest.mark.slow
+@pytest.mark.usefixtures("tiny")
+def test_quick_generalization_section_scores_each_run_at_its_own_gain() -> None:
+    report = run_bench(quick=True, sections=["generalization"]).to_dict()
+    section = report["generalization"]
+    assert section["status"] == "measured"
+    assert section["suite"] == "generalization"
+    assert section["current_gains"] == ["own"]
+    (spec,) = section["specs"]
+    assert spec["current_gain"] in (0.3, 3.0)
+    for metrics in section["detectors"].values():
+        assert set(metrics["by_gain"]) == {"own"}
+        assert 0.0 <= metrics["accuracy"] <= 1.0
+        assert set(metrics["per_case"]) == {spec["name"]}
+    assert report["targets"] == []  # reported, not a target
 
 
 @pytest.mark.slow

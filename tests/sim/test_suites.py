@@ -46,6 +46,37 @@ def test_benchmark_is_varied_and_moderate() -> None:
         suite("nope")
 
 
+def test_generalization_holds_physics_the_benchmark_lacks() -> None:
+    specs = suite("generalization")
+    bench = suite("benchmark")
+    assert len({s.name for s in specs}) == len(specs)
+    # speeds, current gains and spoke counts outside the benchmark suite's
+    speeds = {s.speed_rad_s for s in bench}
+    assert {0.25, 8.0} <= {s.speed_rad_s for s in specs} - speeds
+    assert {s.current_gain for s in specs} == {0.3, 3.0}
+    assert 4 in {s.spoke_count for s in specs}
+    assert max(s.load_scale for s in specs) > max(s.load_scale for s in bench)
+    # other controller tunings and compliance than the simulator's default
+    assert {s.tuning.velocity_bandwidth_hz for s in specs if s.tuning} == {5.0, 40.0}
+    assert any(s.compliance is not None for s in specs)
+    assert all(s.tuning is None and s.compliance is None for s in bench)
+
+
+def test_spec_tuning_reaches_the_simulation_and_serialises() -> None:
+    import dataclasses
+    import json
+
+    spec = next(s for s in suite("generalization") if s.tuning is not None)
+    assert spec.tuning is not None
+    short = dataclasses.replace(spec, duration_s=1.0)
+    tuned = short.run()
+    default = dataclasses.replace(short, tuning=None).run()
+    np.testing.assert_array_equal(tuned.time_s, default.time_s)
+    assert not np.allclose(tuned.motors["01"].current_a, default.motors["01"].current_a)
+    data = json.loads(json.dumps(short.to_dict()))
+    assert data["tuning"]["velocity_bandwidth_hz"] == spec.tuning.velocity_bandwidth_hz
+
+
 def test_spec_runs_and_file_round_trip(tmp_path: Path) -> None:
     spec = SimSpec(name="x", case="wheel-fixed-height", duration_s=1.5, seed=3, spoke_count=5)
     rec = spec.run()

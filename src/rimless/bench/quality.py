@@ -9,6 +9,11 @@ the rover parameters of the run (some runs have five spokes). Scores are
 per case (gain 1) and pooled over every case and wheel (counts summed, latencies pooled).
 Issue 4's targets are checked on our detector, online, pooled over the driving cases only
 (:data:`DRIVING_CASES`: the wheel or rover moves over the ground), at each gain.
+
+:func:`measure_generalization` scores the ``generalization`` suite the same way, each run at its
+own current gain (0.3 or 3): physics the benchmark suite does not contain (other speeds,
+controller tunings, compliance, four spokes, heavier loads). It has no targets: it says whether
+the figures above carry over to recordings nothing was developed on.
 """
 
 from __future__ import annotations
@@ -29,14 +34,21 @@ from rimless.recording import Recording
 __all__ = [
     "CURRENT_GAINS",
     "DRIVING_CASES",
+    "GENERALIZATION_SUITE",
     "QUICK_DURATION_S",
+    "QUICK_GENERALIZATION_RUNS",
     "QUICK_RUNS",
     "SUITE",
+    "measure_generalization",
     "measure_quality",
 ]
 
 SUITE = "benchmark"
 CURRENT_GAINS = (1.0, 0.1)
+GENERALIZATION_SUITE = "generalization"
+QUICK_GENERALIZATION_RUNS = 4
+"""``--quick`` scores the first runs of the generalization suite only (cut like the others)."""
+_OWN = "own"  # the by-gain key of runs scored at the gain their spec names
 QUICK_RUNS = 8
 """``--quick`` scores the first runs of the suite only ..."""
 QUICK_DURATION_S = 10.0
@@ -94,50 +106,76 @@ def _score(
     return _metrics(ev.pooled)
 
 
-def measure_quality(*, quick: bool, progress: Callable[[str], None]) -> Section:
-    """Simulate the suite at both gains, run every detector, score (module docstring)."""
+def _run_suite(
+    name: str,
+    gains: tuple[float | None, ...],
+    *,
+    quick_runs: int,
+    quick: bool,
+    progress: Callable[[str], None],
+) -> tuple[list[Any], dict[str, Any], dict[str, dict[str, list[Any]]]]:
+    """Simulate suite ``name`` at each gain (None: the spec's own), run every detector.
+
+    Returns the specs, the quality data common to both sections, and the runs per gain key and
+    detector (run name, recording, contact).
+    """
     from rimless.sim import suite
 
-    specs = suite(SUITE)
+    specs = suite(name)
     if quick:
         specs = [
             dataclasses.replace(s, duration_s=min(s.duration_s, QUICK_DURATION_S))
-            for s in specs[:QUICK_RUNS]
+            for s in specs[:quick_runs]
         ]
     base = load_params()
     names = detector_names()
-    # results[gain][detector] = list of (run name, recording, contact)
-    results: dict[float, dict[str, list[tuple[str, Recording, Mapping[str, np.ndarray]]]]] = {
-        g: {n: [] for n in names} for g in CURRENT_GAINS
-    }
+    keys = [_OWN if g is None else f"{g:g}" for g in gains]
+    results: dict[str, dict[str, list[Any]]] = {k: {n: [] for n in names} for k in keys}
     for i, spec in enumerate(specs):
         params = spec.params(base)
-        for gain in CURRENT_GAINS:
-            progress(f"quality: {i + 1}/{len(specs)} {spec.name} at gain {gain:g}")
-            rec = dataclasses.replace(spec, current_gain=gain).run(params=base)
-            rates = {rec.sample_rate_hz}
+        for gain, key in zip(gains, keys, strict=True):
+            label = "its own gain" if gain is None else f"gain {gain:g}"
+            progress(f"{name}: {i + 1}/{len(specs)} {spec.name} at {label}")
+            run = spec if gain is None else dataclasses.replace(spec, current_gain=gain)
+            rec = run.run(params=base)
             for method in METHODS:
                 for online in (False, True):
                     res = detect(rec, method=method, online=online, params=params)
-                    name = f"{method}/{'online' if online else 'offline'}"
-                    results[gain][name].append((spec.name, rec, res.contact))
-            if len(rates) != 1:  # pragma: no cover - the simulator logs at one rate
-                raise ValueError("runs at different sample rates")
+                    det = f"{method}/{'online' if online else 'offline'}"
+                    results[key][det].append((spec.name, rec, res.contact))
     detectors: dict[str, Any] = {}
-    for name in names:
-        by_gain = {f"{g:g}": _score(results[g][name]) for g in CURRENT_GAINS}
-        per_case = {run: _score([(run, rec, c)]) for run, rec, c in results[1.0][name]}
-        method, mode = name.split("/")
-        detectors[name] = {
+    for det in names:
+        by_gain = {k: _score(results[k][det]) for k in keys}
+        per_case = {run: _score([(run, rec, c)]) for run, rec, c in results[keys[0]][det]}
+        method, mode = det.split("/")
+        detectors[det] = {
             "method": method,
             "online": mode == "online",
-            **by_gain["1"],
+            **by_gain[keys[0]],
             "by_gain": by_gain,
             "per_case": per_case,
         }
+    data: dict[str, Any] = {
+        "suite": name,
+        "runs": len(specs),
+        "cases": [s.name for s in specs],
+        "specs": [s.to_dict() for s in specs],
+        "current_gains": keys,
+        "per_case_gain": keys[0],
+        "calibration": "self-calibration per recording (detect() without a calibration)",
+        "detectors": detectors,
+    }
+    return specs, data, results
+
+
+def measure_quality(*, quick: bool, progress: Callable[[str], None]) -> Section:
+    """Simulate the suite at both gains, run every detector, score (module docstring)."""
+    specs, data, results = _run_suite(
+        SUITE, CURRENT_GAINS, quick_runs=QUICK_RUNS, quick=quick, progress=progress
+    )
     driving_runs = {s.name for s in specs if s.case in DRIVING_CASES}
     ours_driving = {
-        f"{g:g}": _score([r for r in results[g]["ours/online"] if r[0] in driving_runs])
+        f"{g:g}": _score([r for r in results[f"{g:g}"]["ours/online"] if r[0] in driving_runs])
         for g in CURRENT_GAINS
     }
     targets = []
@@ -150,15 +188,25 @@ def measure_quality(*, quick: bool, progress: Callable[[str], None]) -> Section:
                     None if value is None else float(value),
                 )
             )
-    data: dict[str, Any] = {
-        "suite": SUITE,
+    data = {
+        **data,
         "driving_cases": sorted(driving_runs),
         "ours_online_driving": ours_driving,
-        "runs": len(specs),
-        "cases": [s.name for s in specs],
-        "specs": [s.to_dict() for s in specs],
-        "current_gains": [f"{g:g}" for g in CURRENT_GAINS],
-        "calibration": "self-calibration per recording (detect() without a calibration)",
-        "detectors": detectors,
     }
     return Section(name="quality", status="measured", data=data, targets=tuple(targets))
+
+
+def measure_generalization(*, quick: bool, progress: Callable[[str], None]) -> Section:
+    """The generalization suite at each run's own gain, every detector (module docstring)."""
+    _, data, _ = _run_suite(
+        GENERALIZATION_SUITE,
+        (None,),
+        quick_runs=QUICK_GENERALIZATION_RUNS,
+        quick=quick,
+        progress=progress,
+    )
+    data["note"] = (
+        "held-out physics (other speeds, controller tunings, compliance, four spokes, loads, "
+        "current gains 0.3 and 3); no targets"
+    )
+    return Section(name="generalization", status="measured", data=data, targets=())

@@ -88,9 +88,10 @@ def _status_line(name: str, section: Mapping[str, Any]) -> RenderableType | None
 
 def _quality(section: Mapping[str, Any]) -> RenderableType:
     gains = [str(g) for g in section.get("current_gains", [])]
+    gain_note = " at each run's own gain" if gains == ["own"] else ""
     table = Table(
         title=f"Detection quality, suite '{section.get('suite', '?')}' "
-        f"({len(section.get('cases', []))} cases, pooled over cases and wheels)"
+        f"({len(section.get('cases', []))} cases, pooled over cases and wheels{gain_note})"
     )
     table.add_column("detector")
     table.add_column("gain", justify="right")
@@ -107,7 +108,9 @@ def _quality(section: Mapping[str, Any]) -> RenderableType:
 
 def _quality_cases(section: Mapping[str, Any]) -> RenderableType:
     detectors = section.get("detectors", {})
-    table = Table(title="Per case (current gain 1): F1 | touchdown recall")
+    gain = section.get("per_case_gain", "1")
+    where = "its own gain" if gain == "own" else f"current gain {gain}"
+    table = Table(title=f"Per case ({where}): F1 | touchdown recall")
     table.add_column("case")
     for name in detectors:
         table.add_column(_short(name), justify="right")
@@ -229,6 +232,7 @@ def _targets(report: Mapping[str, Any]) -> RenderableType:
 
 _SECTIONS = {
     "quality": (_quality, _quality_cases),
+    "generalization": (_quality, _quality_cases),
     "throughput": (_throughput,),
     "scaling": (_scaling,),
     "onboard": (_onboard,),
@@ -248,7 +252,8 @@ def report_renderables(report: Mapping[str, Any]) -> list[RenderableType]:
             parts.append(line)
             continue
         parts.extend(render(section) for render in renderers)
-    parts.append(_targets(report))
+    if report.get("targets"):
+        parts.append(_targets(report))
     return parts
 
 

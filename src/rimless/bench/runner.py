@@ -27,6 +27,12 @@ def _quality(*, quick: bool, progress: Progress) -> Section:
     return measure_quality(quick=quick, progress=progress)
 
 
+def _generalization(*, quick: bool, progress: Progress) -> Section:
+    from rimless.bench.quality import measure_generalization
+
+    return measure_generalization(quick=quick, progress=progress)
+
+
 def _throughput(*, quick: bool, progress: Progress) -> Section:
     from rimless.bench.throughput import measure_throughput
 
@@ -53,6 +59,7 @@ def _simulator(*, quick: bool, progress: Progress) -> Section:
 
 SECTIONS: Mapping[str, SectionFunc] = {
     "quality": _quality,
+    "generalization": _generalization,
     "throughput": _throughput,
     "scaling": _scaling,
     "onboard": _onboard,

@@ -1,4 +1,6 @@
-"""Named sets of simulations: ``protocol-a`` (thesis table A.1 + sect. 4.2.2) and ``benchmark``."""
+"""Named sets of simulations: ``protocol-a`` (thesis table A.1 + sect. 4.2.2), ``benchmark`` and
+``generalization`` (held-out physics: other speeds, controller tunings, compliance, spoke count,
+loads and current scales than ``benchmark``)."""
 
 from __future__ import annotations
 
@@ -13,11 +15,12 @@ import numpy as np
 from rimless.errors import OutputExistsError, ParameterError
 from rimless.params import Params, load_params
 from rimless.recording import Recording
+from rimless.sim.config import Compliance, DriveTuning
 from rimless.sim.simulate import simulate
 
 __all__ = ["SUITES", "SimSpec", "run_suite", "suite"]
 
-SUITES = ("protocol-a", "benchmark")
+SUITES = ("protocol-a", "benchmark", "generalization")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -35,6 +38,8 @@ class SimSpec:
         current_gain: reported current scale.
         load_scale: factor on the wheel loads.
         spoke_count: spokes per wheel, or None for the parameter set's.
+        tuning: the motion controller's tuning, or None for the simulator's default.
+        compliance: spoke and foot compliance, or None for the simulator's default.
     """
 
     name: str
@@ -47,6 +52,8 @@ class SimSpec:
     current_gain: float = 1.0
     load_scale: float = 1.0
     spoke_count: int | None = None
+    tuning: DriveTuning | None = None
+    compliance: Compliance | None = None
 
     def params(self, base: Params | None = None) -> Params:
         """The parameter set of this run (``base`` or SCOUT, spoke count replaced)."""
@@ -70,6 +77,8 @@ class SimSpec:
             current_gain=self.current_gain,
             params=self.params(params),
             load_scale=self.load_scale,
+            tuning=self.tuning,
+            compliance=self.compliance,
         )
         attrs = dict(rec.attrs)
         attrs["suite_run"] = self.name
@@ -141,12 +150,60 @@ def _benchmark() -> list[SimSpec]:
     return specs
 
 
+def _generalization() -> list[SimSpec]:
+    """23 runs of 12-20 s whose physics ``benchmark`` does not contain (a held-out check).
+
+    Speeds 0.25, 0.5, 6 and 8 rad/s (tripod and synchronous gaits); at 2 rad/s on the tripod,
+    synchronous and rough cases: a slow (5 Hz) and a fast (40 Hz, 0.1 s integral) velocity
+    controller, soft spokes and feet (8 mm static deflection, 30 ms foot time constant), four
+    spokes, loads x1.6; current gains 0.3 or 3.
+    """
+    rng = np.random.default_rng(777)
+    runs: list[tuple[str, float, str]] = [
+        (case, speed, "base")
+        for case in ("rover-tripod", "rover-sync")
+        for speed in (0.25, 0.5, 6.0, 8.0)
+    ]
+    runs += [
+        (case, 2.0, variant)
+        for case in ("rover-tripod", "rover-sync", "rover-rough")
+        for variant in ("slow-controller", "fast-controller", "soft", "four-spokes", "heavy")
+    ]
+    specs: list[SimSpec] = []
+    for k, (case, speed, variant) in enumerate(runs):
+        gain = float(rng.choice((0.3, 3.0)))
+        specs.append(
+            SimSpec(
+                name=f"gen{k + 1:02d}_{case}_{variant}_{speed:g}",
+                case=case,
+                speed_rad_s=speed,
+                duration_s=20.0 if speed < 1.0 else 12.0,
+                seed=5000 + k,
+                current_gain=gain,
+                load_scale=1.6 if variant == "heavy" else 1.0,
+                spoke_count=4 if variant == "four-spokes" else None,
+                tuning={
+                    "slow-controller": DriveTuning(velocity_bandwidth_hz=5.0),
+                    "fast-controller": DriveTuning(velocity_bandwidth_hz=40.0, integral_time_s=0.1),
+                }.get(variant),
+                compliance=(
+                    Compliance(spoke_static_deflection_m=0.008, foot_timeconst_s=0.03)
+                    if variant == "soft"
+                    else None
+                ),
+            )
+        )
+    return specs
+
+
 def suite(name: str) -> list[SimSpec]:
     """The specs of a named suite (:data:`SUITES`)."""
     if name == "protocol-a":
         return _protocol_a()
     if name == "benchmark":
         return _benchmark()
+    if name == "generalization":
+        return _generalization()
     raise ParameterError(f"suite: unknown {name!r} (known: {', '.join(SUITES)})")
 
 

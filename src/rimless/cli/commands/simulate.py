@@ -27,7 +27,7 @@ _CASES = (
     "rover-tripod",
     "rover-rough",
 )
-_SUITES = ("protocol-a", "benchmark")
+_SUITES = ("protocol-a", "benchmark", "generalization")
 
 
 def _terrain(value: str) -> str | int:
