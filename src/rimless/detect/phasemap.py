@@ -605,7 +605,8 @@ class PhaseMap:
         w_sq = np.array(self._w2[slot]) * f * f
         spread = np.sqrt(np.maximum(np.array(self._var[slot]), sigma * sigma))
         se = spread * np.sqrt(w_sq) / w
-        # a [1, 2, 1] / 4 smoothing over neighbouring bins (circular): noise x sqrt(6) / 4
+        # smoothed over neighbouring bins (circular): [1, 2, 1] / 4, noise x sqrt(6) / 4, or
+        # wider where the template's noise needs it (smooth_template)
         mi = np.array(self._mu[slot])
         t, noise_factor = smooth_template(mi, se)
         self._smoothed[slot] = t.tolist()
