@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
 
@@ -30,6 +30,9 @@ from rimless.detect import METHODS, detect
 from rimless.evaluate import evaluate
 from rimless.params import load_params
 from rimless.recording import Recording
+
+if TYPE_CHECKING:
+    from rimless.sim import SimSpec
 
 __all__ = [
     "CURRENT_GAINS",
@@ -49,6 +52,7 @@ GENERALIZATION_SUITE = "generalization"
 QUICK_GENERALIZATION_RUNS = 4
 """``--quick`` scores the first runs of the generalization suite only (cut like the others)."""
 _OWN = "own"  # the by-gain key of runs scored at the gain their spec names
+_Run: TypeAlias = tuple[str, Recording, Mapping[str, np.ndarray]]  # run name, recording, contact
 QUICK_RUNS = 8
 """``--quick`` scores the first runs of the suite only ..."""
 QUICK_DURATION_S = 10.0
@@ -86,9 +90,7 @@ def _metrics(m: Any) -> dict[str, Any]:
     return {k: d.get(k) for k in _KEYS}
 
 
-def _score(
-    pairs: list[tuple[str, Recording, Mapping[str, np.ndarray]]],
-) -> dict[str, Any]:
+def _score(pairs: list[_Run]) -> dict[str, Any]:
     """Pooled metrics over every (run, wheel) of ``pairs``."""
     truth: dict[str, np.ndarray] = {}
     detected: dict[str, np.ndarray] = {}
@@ -113,7 +115,7 @@ def _run_suite(
     quick_runs: int,
     quick: bool,
     progress: Callable[[str], None],
-) -> tuple[list[Any], dict[str, Any], dict[str, dict[str, list[Any]]]]:
+) -> tuple[list[SimSpec], dict[str, Any], dict[str, dict[str, list[_Run]]]]:
     """Simulate suite ``name`` at each gain (None: the spec's own), run every detector.
 
     Returns the specs, the quality data common to both sections, and the runs per gain key and
@@ -130,7 +132,7 @@ def _run_suite(
     base = load_params()
     names = detector_names()
     keys = [_OWN if g is None else f"{g:g}" for g in gains]
-    results: dict[str, dict[str, list[Any]]] = {k: {n: [] for n in names} for k in keys}
+    results: dict[str, dict[str, list[_Run]]] = {k: {n: [] for n in names} for k in keys}
     for i, spec in enumerate(specs):
         params = spec.params(base)
         for gain, key in zip(gains, keys, strict=True):
