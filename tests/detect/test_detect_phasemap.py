@@ -146,7 +146,9 @@ def _gait(cycles: int, samples_per_cycle: int, noise: float, seed: int) -> tuple
     return pos, z, cur
 
 
-def _run(pm: PhaseMap, pos: np.ndarray, cur: np.ndarray, sigma: float) -> tuple[np.ndarray, ...]:
+def _run(
+    pm: PhaseMap, pos: np.ndarray, cur: np.ndarray, sigma: float, *, level: float = 0.2
+) -> tuple[np.ndarray, ...]:
     lab = np.zeros(pos.size, dtype=np.uint8)
     dec = np.zeros(pos.size, dtype=bool)
     rel = np.zeros(pos.size, dtype=bool)
@@ -162,7 +164,7 @@ def _run(pm: PhaseMap, pos: np.ndarray, cur: np.ndarray, sigma: float) -> tuple[
             cur[i : i + 1],
             np.array([sigma]),
             one,  # contact amplitude 1
-            np.array([0.2]),  # air level
+            np.array([level]),  # air level
             np.ones(1, dtype=bool),
             np.ones(1, dtype=bool),
         )
@@ -308,24 +310,7 @@ def test_phase_map_air_found_when_level_locked_off() -> None:
     cur = 0.2 + np.where(z == 1, np.sin(math.pi * (frac - 0.1) / 0.4), 0.0)
     cur = cur + rng.normal(0.0, 0.02, k.size)
     pm = PhaseMap(1, N, crossing_margin=3.0)
-    one = np.ones(1)
-    lab = np.zeros(k.size, dtype=np.uint8)
-    prev = pos[0]
-    for i in range(k.size):
-        dphi = abs(pos[i] - prev)
-        prev = pos[i]
-        pm.step(
-            pos[i : i + 1],
-            np.array([dphi]),
-            one,
-            cur[i : i + 1],
-            np.array([0.02]),
-            one,
-            np.array([0.7]),  # locked off the air
-            np.ones(1, dtype=bool),
-            np.ones(1, dtype=bool),
-        )
-        lab[i] = pm.predict()[0][0]
+    lab, _, _ = _run(pm, pos, cur, sigma=0.02, level=0.7)  # level locked off the air
     late = slice(6 * spc, None)
     # the air stretch is air (the bump's shallow flanks may go either way)
     air = (z[late] == 0) & (np.abs(frac[late] - 0.75) < 0.2)
@@ -341,22 +326,7 @@ def _learnt(cur_of_frac: np.ndarray, *, level: float) -> PhaseMap:
     pos = (k + 0.5) * PERIOD / spc
     cur = np.tile(cur_of_frac, 10) + rng.normal(0.0, 0.02, k.size)
     pm = PhaseMap(1, N, crossing_margin=3.0)
-    one = np.ones(1)
-    prev = pos[0]
-    for i in range(k.size):
-        dphi = abs(pos[i] - prev)
-        prev = pos[i]
-        pm.step(
-            pos[i : i + 1],
-            np.array([dphi]),
-            one,
-            cur[i : i + 1],
-            np.array([0.02]),
-            one,
-            np.array([level]),
-            np.ones(1, dtype=bool),
-            np.ones(1, dtype=bool),
-        )
+    _run(pm, pos, cur, sigma=0.02, level=level)
     return pm
 
 
