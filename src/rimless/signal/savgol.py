@@ -46,6 +46,20 @@ def _check(window: int, order: int, deriv: int, delta_s: float) -> None:
         raise ValueError(f"delta_s must be a positive number, got {delta_s}")
 
 
+def _centred_input(
+    x: ArrayLike, *, window: int, order: int, derivs: Sequence[int], delta_s: float
+) -> FloatArray:
+    # the checked arguments of a centred filter and its input as float64 with a time axis
+    for d in derivs:
+        _check(window, order, d, delta_s)
+    if window % 2 == 0:
+        raise ValueError(f"a centred window must be odd, got {window}")
+    values = np.asarray(x, dtype=np.float64)
+    if values.ndim == 0:
+        raise ValueError("x must have a time axis")
+    return values
+
+
 def effective_window(n_samples: int, *, window: int, order: int) -> tuple[int, int]:
     """The (window, order) :func:`savgol_smooth` uses for a signal of ``n_samples``.
 
@@ -87,12 +101,7 @@ def savgol_smooth(
     Returns:
         float64 array of ``x``'s shape.
     """
-    _check(window, order, deriv, delta_s)
-    if window % 2 == 0:
-        raise ValueError(f"a centred window must be odd, got {window}")
-    values = np.asarray(x, dtype=np.float64)
-    if values.ndim == 0:
-        raise ValueError("x must have a time axis")
+    values = _centred_input(x, window=window, order=order, derivs=(deriv,), delta_s=delta_s)
     n = values.shape[0]
     if n == 0:
         return values.copy()
@@ -175,13 +184,7 @@ def savgol_smooth_blocks(
     straight from ``x`` (only a group that runs past the end is copied and zero-padded), so
     the working set is a fixed few MiB whatever the length, and smaller for a short signal.
     """
-    for d in derivs:
-        _check(window, order, d, delta_s)
-    if window % 2 == 0:
-        raise ValueError(f"a centred window must be odd, got {window}")
-    values = np.asarray(x, dtype=np.float64)
-    if values.ndim == 0:
-        raise ValueError("x must have a time axis")
+    values = _centred_input(x, window=window, order=order, derivs=derivs, delta_s=delta_s)
     n = values.shape[0]
     if n == 0:
         return
