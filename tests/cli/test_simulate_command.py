@@ -50,3 +50,12 @@ def test_simulate_video_gif(tmp_path: Path) -> None:
     with Image.open(gif) as im:
         assert getattr(im, "n_frames", 1) >= 5
     assert read_recording(out).attrs["case"] == "wheel-fixed-height"
+
+
+def test_cli_names_every_case_and_suite_of_the_simulator() -> None:
+    # the command keeps its own copies (its --help needs no simulator import): kept in sync
+    from rimless.cli.commands import simulate as command
+    from rimless.sim import CASES, SUITES
+
+    assert set(command._CASES) == set(CASES)
+    assert command._SUITES == SUITES
