@@ -150,6 +150,16 @@ def _benchmark() -> list[SimSpec]:
     return specs
 
 
+# the generalization suite's controller and compliance variants (by variant name)
+_GENERALIZATION_TUNING = {
+    "slow-controller": DriveTuning(velocity_bandwidth_hz=5.0),
+    "fast-controller": DriveTuning(velocity_bandwidth_hz=40.0, integral_time_s=0.1),
+}
+_GENERALIZATION_COMPLIANCE = {
+    "soft": Compliance(spoke_static_deflection_m=0.008, foot_timeconst_s=0.03),
+}
+
+
 def _generalization() -> list[SimSpec]:
     """23 runs of 12-20 s whose physics ``benchmark`` does not contain (a held-out check).
 
@@ -182,15 +192,8 @@ def _generalization() -> list[SimSpec]:
                 current_gain=gain,
                 load_scale=1.6 if variant == "heavy" else 1.0,
                 spoke_count=4 if variant == "four-spokes" else None,
-                tuning={
-                    "slow-controller": DriveTuning(velocity_bandwidth_hz=5.0),
-                    "fast-controller": DriveTuning(velocity_bandwidth_hz=40.0, integral_time_s=0.1),
-                }.get(variant),
-                compliance=(
-                    Compliance(spoke_static_deflection_m=0.008, foot_timeconst_s=0.03)
-                    if variant == "soft"
-                    else None
-                ),
+                tuning=_GENERALIZATION_TUNING.get(variant),
+                compliance=_GENERALIZATION_COMPLIANCE.get(variant),
             )
         )
     return specs
