@@ -353,3 +353,20 @@ def test_phase_map_low_flat_level() -> None:
     pm = _learnt(ramp, level=0.0)
     assert pm.low_flat_level(0, min_fraction=0.25) is None
     assert flat_level(pm.mean[0], np.full(BINS, 0.1), min_bins=0.25 * BINS) is not None
+
+
+def test_classify_template_slow_crossing_ramp_is_contact() -> None:
+    # a stance whose load the other wheels share crosses the band from above to below slowly:
+    # a ramp through it, longer than the crossing scale, is still the gravity curve (contact);
+    # a run as long with a plateau at the air level in it (a liftoff, the air, then a load that
+    # drives the wheel) is not
+    th = np.full(96, 0.1)
+    ramp = np.concatenate([np.zeros(20), np.full(10, 1.0), np.linspace(0.2, -0.2, 40)])
+    ramp = np.concatenate([ramp, np.full(10, -1.0), np.zeros(16)])
+    lab = classify_template(ramp, th, crossing_scale_bins=100.0, dip_scale_bins=100.0)
+    np.testing.assert_array_equal(lab[20:80], 1)
+    np.testing.assert_array_equal(lab[:20], 0)
+    plateau = np.concatenate([np.zeros(20), np.full(10, 1.0), np.full(40, 0.01)])
+    plateau = np.concatenate([plateau, np.full(10, -1.0), np.zeros(16)])
+    lab = classify_template(plateau, th, crossing_scale_bins=100.0, dip_scale_bins=100.0)
+    np.testing.assert_array_equal(lab[30:70], 0)

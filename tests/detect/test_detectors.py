@@ -314,3 +314,17 @@ def test_ours_air_level_unlocks_from_a_contact_warmup() -> None:
     late = slice(10 * spc, None)
     inner = np.tile((np.abs(frac - 0.3) < 0.25) | (np.abs(frac - 0.8) < 0.15), 14)[late]
     np.testing.assert_array_equal(z[late][inner], truth[late][inner])
+
+
+def test_ours_warmup_flat_air_after_a_positive_stance() -> None:
+    # power-up in a stance whose current is a positive bump only (the load moves to the other
+    # wheels before the foot is upright, no negative end), then the air 0.1 A: the running
+    # median of the warm-up sits between the two, so neither the band around it nor a return
+    # from below tells the air; a quarter period turned (52 samples) of flat current, against
+    # the bump's structure, does, before the warm-up's spoke period (209 samples) has turned
+    k = np.arange(90)
+    cur = np.concatenate([0.1 + 2.0 * np.sin(np.pi * k / 90), np.full(119, 0.1)])
+    cur = cur + np.random.default_rng(3).normal(0.0, 0.01, cur.size)
+    z = _one_wheel(cur)
+    assert z[5:80].all()
+    np.testing.assert_array_equal(z[150:209], 0)

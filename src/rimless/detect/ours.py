@@ -70,10 +70,17 @@ no structure at all after a quarter period turned (a free-spinning wheel: most s
 within the band, or the means of ``_FLAT_MEAN`` samples within ``K_SIGMA`` of their own noise
 around the median; a contact curve turns its gravity term through the window), air. At the end
 of the warm-up ``b`` is the median over the provisional air (if a quarter of the period or
-more), else over the period. A wheel that does not turn keeps its state (the map is neither
-tested nor learnt) unless the evidence is unambiguous (a stall or jam: the residual above the
-band at zero speed is published as contact). A disabled drive is unobservable: its last decision is
-kept and published. Delay 0: the decision about sample ``k`` is published with sample ``k``.
+more), else over the period. The warm-up ends early, in the air, at a flat stretch: the last
+``FLAT_AIR_ANGLE`` of the period turned, whose quadratic fit varies (plus 2 ``K_SIGMA``
+standard errors) by less than ``FLAT_AIR_STRUCTURE`` of the structure seen so far (a contact
+curve turns its gravity term by ~0.3 of its amplitude over that angle), at a level not
+significantly below zero and not above the warm-up's median by more than the band; ``b`` is
+its mean (a stance that is a positive bump only, then the air: the running median lies
+between the two and the band around it tells neither). A wheel that does not turn keeps its
+state (the map is neither tested nor learnt) unless the evidence is unambiguous (a stall or
+jam: the residual above the band at zero speed is published as contact). A disabled drive is
+unobservable: its last decision is kept and published. Delay 0: the decision about sample
+``k`` is published with sample ``k``.
 """
 
 from __future__ import annotations
@@ -94,6 +101,8 @@ __all__ = [
     "BASELINE_SPOKES",
     "CROSSING_MARGIN",
     "DEEP_FACTOR",
+    "FLAT_AIR_ANGLE",
+    "FLAT_AIR_STRUCTURE",
     "K_SIGMA",
     "MAX_MEAN",
     "NEGATIVE_SAMPLES",
@@ -120,12 +129,19 @@ DEEP_FACTOR = 1.0
 UNLOCK_AIR = 0.1
 """The air level is only unlocked if less than this fraction of the last spoke period turned was
 published as air (the state machine has lost the air)."""
+FLAT_AIR_ANGLE = 0.25
+"""Warm-up: a stretch of this fraction of the spoke period turned, flat, is the air."""
+FLAT_AIR_STRUCTURE = 0.15
+"""Flat: its fitted variation plus 2 K_SIGMA standard errors below this fraction of the
+warm-up's structure (a contact curve turns by ~0.3 of its amplitude over a quarter period)."""
 _DIRECTION_DEADBAND_RAD_S = 0.05
 _TURN_RAD = 2.0 * math.pi
 _QSTEP = 0.02  # relative step of the quantile trackers (converged: +-2 % per sample)
 _MAD_TO_SIGMA = 1.4826
 _WARM_MAX = 4096
 _FLAT_MEAN = 8  # warm-up flatness test: samples averaged
+_FLAT_MIN = 8  # warm-up flat-air test: fewest samples in the stretch and before it
+_FLAT_EVERY = 4  # the flat-air test runs on every _FLAT_EVERY-th moving warm-up sample
 _PROVISIONAL_ROWS = 256  # warm-up evidence: median over at most this many recent samples
 
 
@@ -185,6 +201,10 @@ class OursCore:
         self._any_warm = True
         self.unlock_rad = [0.0] * m  # angle turned since the air level was last checked
         self.unlock_air = [0.0] * m  # angle turned in published air since then
+        # warm-up: angle turned and direction-normalised current of each moving sample
+        self._mv_angle = np.zeros((m, _WARM_MAX))
+        self._mv_value = np.zeros((m, _WARM_MAX))
+        self._mv_count = [0] * m
 
     def _end_warmup(self, done: np.ndarray) -> None:
         rows = np.asarray(self._warm_buf)
@@ -197,6 +217,42 @@ class OursCore:
             # (a symmetric contact curve and an air phase both have their median at b)
             self.b[i] = float(np.median(air if 4 * air.size >= col.size else col))
             self.amp[i] = float(np.quantile(np.abs(col - self.b[i]), AMPLITUDE_QUANTILE))
+
+    def _flat_air(self, i: int, sigma: float) -> bool:
+        # warm-up, wheel i: is the last FLAT_AIR_ANGLE of the spoke period turned the air? In
+        # contact the gravity term turns with the angle (over a quarter period by at least
+        # ~0.3 of its amplitude, n = 3 and 5); in the air the current is flat. So: a quadratic
+        # fit over the stretch whose variation, plus 2 K_SIGMA standard errors, is below
+        # FLAT_AIR_STRUCTURE of the warm-up's structure (its AMPLITUDE_QUANTILE deviation
+        # from its median), at a level not significantly below zero direction-normalised
+        # current (the drive supplies the friction torque in the air) and not above the
+        # warm-up's median by more than the band (a flat high current is a load)
+        count = self._mv_count[i]
+        ang = self._mv_angle[i, :count]
+        start = int(np.searchsorted(ang, ang[-1] - FLAT_AIR_ANGLE * self.period, side="left"))
+        nwin = count - start
+        if nwin < _FLAT_MIN or start < _FLAT_MIN:
+            return False
+        hist = self._mv_value[i, :count]
+        win = hist[start:]
+        u = ang[start:] - ang[start:].mean()
+        u = u / max(float(np.max(np.abs(u))), 1e-300)
+        basis = np.stack((np.ones_like(u), u, u * u), axis=1)
+        coef = np.linalg.lstsq(basis, win, rcond=None)[0]
+        fit = basis @ coef
+        resid = win - fit
+        s_res = math.sqrt(max(float(resid @ resid) / (nwin - 3), sigma * sigma))
+        se = s_res * math.sqrt(3.0 / nwin)  # mean standard error of a quadratic fit
+        med = float(np.median(hist))
+        structure = float(np.quantile(np.abs(hist - med), AMPLITUDE_QUANTILE))
+        if float(fit.max() - fit.min()) + 2.0 * K_SIGMA * se >= FLAT_AIR_STRUCTURE * structure:
+            return False
+        level = float(win.mean())
+        if level <= -2.0 * K_SIGMA * se or level > med + BAND_FRACTION * structure:
+            return False
+        self.b[i] = self.direction[i] * level
+        self.amp[i] = float(np.quantile(np.abs(hist - level), AMPLITUDE_QUANTILE))
+        return True
 
     def _provisional(self, sigma: np.ndarray, dphi: np.ndarray) -> None:
         # warm-up evidence, starting from contact (a rover at power-up stands on its wheels):
@@ -264,6 +320,23 @@ class OursCore:
             self._end_warmup(done)
             for i in np.flatnonzero(done).tolist():
                 self.warm[i] = False
+        for i in range(m):
+            if not self.warm[i] or not en[i] or dphi[i] <= 0.0:
+                continue
+            count = self._mv_count[i]
+            if count == _WARM_MAX:  # (a very slow warm-up) keep the newer half
+                half = _WARM_MAX // 2
+                self._mv_angle[i, :half] = self._mv_angle[i, half:]
+                self._mv_value[i, :half] = self._mv_value[i, half:]
+                count = half
+            self._mv_angle[i, count] = self.turned[i]
+            self._mv_value[i, count] = self.direction[i] * cur[i]
+            self._mv_count[i] = count = count + 1
+            # (every _FLAT_EVERY moving samples, the wheels staggered)
+            if count % _FLAT_EVERY == i % _FLAT_EVERY and self._flat_air(i, sigma[i]):
+                self.warm[i] = False
+                self.z[i] = 0
+                self.z_warm[i] = 0
         if not any(self.warm):
             self._any_warm = False
             self._warm_buf = []

@@ -63,6 +63,7 @@ __all__ = [
     "MIN_VISITS",
     "NEGATIVE_END_DESCENT",
     "OFFSET_SPOKES",
+    "RAMP_DESCENT",
     "REFRESH_PER_SPOKE",
     "RELEARN_SPOKES",
     "SMOOTH_BAND_FRACTION",
@@ -119,6 +120,10 @@ bins by more than this fraction of the band half-width (the means of its first a
 the body falling forward drives the wheel with a gravity torque that grows towards liftoff; a
 flat stretch below the air level is the air with the level set a little too high (after the
 impact peak of a fast synchronous gait the map labelled whole air phases contact)."""
+RAMP_DESCENT = 2.0 / 3.0
+"""A band run crossed from above to below, longer than a crossing, is contact if it descends by
+more than this many band half-widths between its first and last thirds (a ramp: 4/3; a plateau
+at the air level: 0)."""
 REFRESH_PER_SPOKE = 4
 """The template is re-classified this many times per spoke period turned (one wheel a tick)."""
 SMOOTH_BAND_FRACTION = 0.15
@@ -197,7 +202,9 @@ def classify_template(
     ``template[j] > threshold[j]`` is above the band, ``< -threshold[j]`` below it. Contact is
     out of the band, plus every band run no longer than ``crossing_scale_bins`` times the run's
     median threshold (the angle the contact curve needs to cross the band, with a margin) that
-    is entered from above and left below (the foot upright), or no longer than
+    is entered from above and left below (the foot upright; a longer one too if it is a ramp:
+    it descends by more than ``RAMP_DESCENT`` thresholds between its first and last thirds, the
+    gravity curve crossing slowly because the other wheels share the load), or no longer than
     ``dip_scale_bins`` times it and entered and left on the same side (a dip into the band that
     does not cross it: a contact curve enters and leaves the band within the angle it needs to
     cross it, so no margin; a longer stay is the air between a load release and the next
@@ -273,7 +280,15 @@ def classify_template(
                     stop = -1
         if stop >= 0:
             fill(a, stop)
-        elif e - a <= (crossing_scale_bins if before != after else dip_scale_bins) * th_run:
+            continue
+        # a short run, or a long crossing from above to below that is a ramp (the gravity
+        # curve crossing slowly: a stance whose load the other wheels share), is contact; a
+        # long crossing with a plateau in it (a liftoff to the air, then a load driving the
+        # wheel) is not: a ramp across the band descends by 4/3 th between its first and last
+        # thirds, a plateau by ~0, RAMP_DESCENT is in between
+        short = e - a <= (crossing_scale_bins if before != after else dip_scale_bins) * th_run
+        ramp = before > 0 and after < 0 and _descends(xl, a, e, RAMP_DESCENT * th_run)
+        if short or ramp:
             fill(a, e)
     return out
 
