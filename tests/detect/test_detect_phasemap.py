@@ -96,26 +96,28 @@ def test_smooth_template_adapts_to_the_noise() -> None:
     bins = np.arange(BINS)
     bump = np.where((bins >= 30) & (bins < 60), np.sin((bins - 30) * math.pi / 30), 0.0)
     # a clean template: the [1, 2, 1] / 4 smoothing and its noise factor sqrt(6) / 4
-    t, factor = smooth_template(bump, np.full(BINS, 1e-3))
+    t, factor, window = smooth_template(bump, np.full(BINS, 1e-3))
+    assert window == 3
     assert factor == math.sqrt(6.0) / 4.0
     np.testing.assert_allclose(t, (np.roll(bump, 1) + 2 * bump + np.roll(bump, -1)) / 4)
     # standard errors comparable with the bump: a wider window, whose noise band is within
     # the allowed fraction of the structure (or the widest window)
     rng = np.random.default_rng(3)
     noisy = bump + rng.normal(0.0, 0.1, BINS)
-    t, factor = smooth_template(noisy, np.full(BINS, 0.1))
+    t, factor, window = smooth_template(noisy, np.full(BINS, 0.1))
     assert factor < math.sqrt(6.0) / 4.0
     assert any(
         math.isclose(factor, float(np.sqrt(np.sum(savgol_coeffs(w, 2) ** 2))))
         for w in (5, 9, 17, 33)
     )
+    assert math.isclose(factor, float(np.sqrt(np.sum(savgol_coeffs(window, 2) ** 2))))
     assert np.abs(t - bump).max() < np.abs(noisy - bump).max()
     # a quadratic is kept exactly away from the wrap (order-2 Savitzky-Golay)
     quad = 1e-3 * (bins - 48.0) ** 2
-    t, _ = smooth_template(quad, np.full(BINS, 10.0))
+    t, _, _ = smooth_template(quad, np.full(BINS, 10.0))
     np.testing.assert_allclose(t[20:76], quad[20:76], atol=1e-12)
     # a constant is a constant, whatever the smoothing
-    t, _ = smooth_template(np.full(BINS, 0.7), np.full(BINS, 5.0))
+    t, _, _ = smooth_template(np.full(BINS, 0.7), np.full(BINS, 5.0))
     np.testing.assert_allclose(t, 0.7)
 
 
@@ -370,3 +372,18 @@ def test_classify_template_slow_crossing_ramp_is_contact() -> None:
     plateau = np.concatenate([plateau, np.full(10, -1.0), np.zeros(16)])
     lab = classify_template(plateau, th, crossing_scale_bins=100.0, dip_scale_bins=100.0)
     np.testing.assert_array_equal(lab[30:70], 0)
+
+
+def test_classify_template_spoke_transfer_is_contact() -> None:
+    # a synchronous stance: the negative end steps up to the next stance's positive lobe
+    # through the band within a step's width (the next foot lands as the last leaves):
+    # contact throughout; the same step with a stay at the air level longer than a step is a
+    # liftoff, the air and a touchdown
+    th = np.full(96, 0.1)
+    for gap, contact in ((2, True), (10, False)):
+        t = np.concatenate([np.linspace(1.0, -0.8, 96 - gap), np.zeros(gap)])
+        lab = classify_template(
+            t, th, crossing_scale_bins=300.0, dip_scale_bins=100.0, transfer_bins=3.0
+        )
+        np.testing.assert_array_equal(lab[96 - gap :], 1 if contact else 0)
+        assert lab[: 96 - gap - 5].all()

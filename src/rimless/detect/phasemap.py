@@ -162,8 +162,9 @@ def _noise_factor(window: int) -> float:
 _NOISE_FACTORS: dict[int, float] = {}
 
 
-def smooth_template(mean: np.ndarray, se: np.ndarray) -> tuple[np.ndarray, float]:
-    """The template smoothed over neighbouring bins (circularly) and that smoothing's noise factor.
+def smooth_template(mean: np.ndarray, se: np.ndarray) -> tuple[np.ndarray, float, int]:
+    """The template smoothed over neighbouring bins (circularly), the smoothing's noise factor
+    and its window, bins.
 
     ``[1, 2, 1] / 4`` while the noise band it leaves (``MAP_K_SIGMA`` x factor x the median
     standard error ``se``) is at most ``SMOOTH_BAND_FRACTION`` of the template's structure (the
@@ -175,19 +176,19 @@ def smooth_template(mean: np.ndarray, se: np.ndarray) -> tuple[np.ndarray, float
     base = (mean[prev] + 2.0 * mean + mean[nxt]) / 4.0
     windows = [w for w in SMOOTH_WINDOWS if w <= mean.size]
     if not windows:
-        return base, _SMOOTH_NOISE
+        return base, _SMOOTH_NOISE, 3
     se_med = _median(se)
     wide = savgol_filter(mean, windows[-1], 2, mode="wrap")
     allowed = SMOOTH_BAND_FRACTION * float(wide.max() - wide.min())
     if MAP_K_SIGMA * _SMOOTH_NOISE * se_med <= allowed:
-        return base, _SMOOTH_NOISE
+        return base, _SMOOTH_NOISE, 3
     window = next(
         (w for w in windows if MAP_K_SIGMA * _noise_factor(w) * se_med <= allowed), windows[-1]
     )
     if window == windows[-1]:
-        return wide, _noise_factor(window)
+        return wide, _noise_factor(window), window
     smoothed: np.ndarray = savgol_filter(mean, window, 2, mode="wrap")
-    return smoothed, _noise_factor(window)
+    return smoothed, _noise_factor(window), window
 
 
 def classify_template(
@@ -196,6 +197,7 @@ def classify_template(
     *,
     crossing_scale_bins: float,
     dip_scale_bins: float,
+    transfer_bins: float = 0.0,
 ) -> np.ndarray:
     """Contact labels (uint8) of one wheel's template, bins in the order of rotation.
 
@@ -205,16 +207,18 @@ def classify_template(
     is entered from above and left below (the foot upright; a longer one too if it is a ramp:
     it descends by more than ``RAMP_DESCENT`` thresholds between its first and last thirds, the
     gravity curve crossing slowly because the other wheels share the load), or no longer than
-    ``dip_scale_bins`` times it and entered and left on the same side (a dip into the band that
-    does not cross it: a contact curve enters and leaves the band within the angle it needs to
-    cross it, so no margin; a longer stay is the air between a load release and the next
-    touchdown, e.g. after the impact peak of a fast synchronous gait). A run entered and left
+    ``dip_scale_bins`` times it otherwise (no margin: a contact curve enters and leaves the band
+    within the angle it needs to cross it; a longer stay is the air between a load release and
+    the next touchdown, e.g. after the impact peak of a fast synchronous gait), and for a run
+    entered from below and left above (a spoke transfer: the next foot lands as the last
+    leaves) no longer than ``transfer_bins`` either (the width of a step in the template: the
+    bins one sample sweeps plus the smoothing window; a longer run is a liftoff, the air and a
+    touchdown; 0, the default, bridges none). A run entered and left
     above that is not short but falls below the air level (``template < 0``, the foot upright)
     is a stance whose negative end is within the band: contact up to the most likely change of
     mean back to the air level after the upright, if that change is significant (the mean of the
-    bins before it below ``-th / sqrt(bins)``), air after it. Other band runs are air (a run
-    entered from below and left above is a liftoff followed by a touchdown: the short gap of a
-    synchronous gait). Out-of-band runs of a single bin are outliers (a stance spans many bins).
+    bins before it below ``-th / sqrt(bins)``), air after it. Other band runs are air.
+    Out-of-band runs of a single bin are outliers (a stance spans many bins).
     The bins are circular.
     """
     b = int(template.size)
@@ -250,8 +254,6 @@ def classify_template(
         e = cuts[r + 1] + shift  # the run is [a, e) circularly; bins a - 1 and e are out of it
         before = zl[(a - 1) % b]
         after = zl[e % b]
-        if not ((before > 0 and after < 0) or before == after):
-            continue
         # the run's typical band half-width (its median: the bins at a step's edge mix both
         # levels and have a large variance, so its largest is not representative)
         run_th = sorted(tl[j % b] for j in range(a, e))
@@ -281,13 +283,22 @@ def classify_template(
         if stop >= 0:
             fill(a, stop)
             continue
-        # a short run, or a long crossing from above to below that is a ramp (the gravity
-        # curve crossing slowly: a stance whose load the other wheels share), is contact; a
-        # long crossing with a plateau in it (a liftoff to the air, then a load driving the
-        # wheel) is not: a ramp across the band descends by 4/3 th between its first and last
-        # thirds, a plateau by ~0, RAMP_DESCENT is in between
-        short = e - a <= (crossing_scale_bins if before != after else dip_scale_bins) * th_run
-        ramp = before > 0 and after < 0 and _descends(xl, a, e, RAMP_DESCENT * th_run)
+        # a short run is contact: from above to below within the crossing angle with its
+        # margin (the foot upright: the state is kept while the two hypotheses coincide); on
+        # the same side within one crossing (a contact curve enters and leaves the band within
+        # the angle it needs to cross it); from below to above within one crossing and within
+        # the width of a step in the template (a spoke transfer: the next foot lands as the
+        # last leaves; a longer stay is a liftoff, the air, a touchdown)
+        down = before > 0 and after < 0
+        limit = (crossing_scale_bins if down else dip_scale_bins) * th_run
+        if before < 0 and after > 0:
+            limit = min(limit, transfer_bins)
+        short = e - a <= limit
+        # a longer crossing from above to below is contact if it is a ramp (the gravity curve
+        # crossing slowly: a stance whose load the other wheels share), not if it has a
+        # plateau in it (a liftoff to the air, then a load driving the wheel): a ramp across
+        # the band descends by 4/3 th between its first and last thirds, a plateau by ~0
+        ramp = down and _descends(xl, a, e, RAMP_DESCENT * th_run)
         if short or ramp:
             fill(a, e)
     return out
@@ -408,6 +419,7 @@ class PhaseMap:
         self._order_dir = [1.0] * motors
         self._started = [False] * motors
         self._bin_prev = [0] * motors
+        self._sweep = [0.0] * motors  # bins swept per sample, forgotten per spoke period turned
 
     def bin_of(self, position_rad: np.ndarray) -> np.ndarray:
         """Bin index of each wheel's encoder angle."""
@@ -563,6 +575,7 @@ class PhaseMap:
                 for k in range(1, steps + 1):
                     self._learn(slot, (start + sgn * k) % bins, 1.0, xi, turned)
             self._bin_prev[i] = b_cur
+            self._sweep[i] += min(d / period, 1.0) * (d / self.bin_rad - self._sweep[i])
             # re-classification: due every 1/REFRESH_PER_SPOKE period, at once after a reversal
             since = self._since[i] + d
             self._since[i] = since
@@ -594,15 +607,21 @@ class PhaseMap:
         w2[j] = w2[j] * f * f + wt * wt
 
     def _classify(
-        self, t: np.ndarray, th: np.ndarray, direction: float, scale: float
+        self, t: np.ndarray, th: np.ndarray, direction: float, scale: float, transfer: float
     ) -> np.ndarray:
         dip = scale / self.crossing_margin
         if direction < 0.0:
             rev = classify_template(
-                t[::-1], th[::-1], crossing_scale_bins=scale, dip_scale_bins=dip
+                t[::-1],
+                th[::-1],
+                crossing_scale_bins=scale,
+                dip_scale_bins=dip,
+                transfer_bins=transfer,
             )
             return rev[::-1]
-        return classify_template(t, th, crossing_scale_bins=scale, dip_scale_bins=dip)
+        return classify_template(
+            t, th, crossing_scale_bins=scale, dip_scale_bins=dip, transfer_bins=transfer
+        )
 
     def refresh(self, i: int, direction: float, sigma: float, amp: float, level: float) -> None:
         """Classify wheel ``i``'s template (air level ``level``) in the order of rotation."""
@@ -623,7 +642,7 @@ class PhaseMap:
         # smoothed over neighbouring bins (circular): [1, 2, 1] / 4, noise x sqrt(6) / 4, or
         # wider where the template's noise needs it (smooth_template)
         mi = np.array(self._mu[slot])
-        t, noise_factor = smooth_template(mi, se)
+        t, noise_factor, window = smooth_template(mi, se)
         self._smoothed[slot] = t.tolist()
         th = np.maximum((MAP_K_SIGMA * noise_factor) * se, band)
         self._th[slot] = th.tolist()
@@ -634,6 +653,9 @@ class PhaseMap:
         slope = max(amp, band, 1e-300) / self._sin_pin
         scale = self.crossing_margin * 2.0 / slope / self.bin_rad
         min_air = self.bins // AIR_LEVEL_BINS
+        # a spoke transfer's step between two samples is spread over the bins one sample
+        # sweeps, and by the smoothing over its window
+        transfer = self._sweep[i] + window
         # no structure beyond the template's own noise: a wheel in the air, whatever the level
         if float(t.max() - t.min()) <= 2.0 * _median(th):
             self._labels[i] = [0] * self.bins
@@ -642,7 +664,7 @@ class PhaseMap:
             self._level[i] = _median(t)
             self._level_ok[i] = True
             return
-        lab = self._classify(t - level, th, direction, scale)
+        lab = self._classify(t - level, th, direction, scale, transfer)
         n_air = self.bins - int(np.count_nonzero(lab))
         if n_air < min_air:
             # too little air at the per-sample level: noise splits the air bins if that level is
@@ -665,14 +687,14 @@ class PhaseMap:
                 # a flat bottom at zero or above: the air of a contact bump without a negative end
                 flat = low_flat_level(t, th, min_bins=LOW_FLAT_FRACTION * self.bins)
             alt = _median(t) if flat is None else flat
-            lab2 = self._classify(t - alt, th, direction, scale)
+            lab2 = self._classify(t - alt, th, direction, scale, transfer)
             n_air2 = self.bins - int(np.count_nonzero(lab2))
             if n_air2 >= min_air:
                 lab, n_air = lab2, n_air2
         # the air level seen by the template itself (the per-sample one follows the decisions)
         if n_air >= min_air:
             level = _median(t[lab == 0])
-            lab = self._classify(t - level, th, direction, scale)
+            lab = self._classify(t - level, th, direction, scale, transfer)
             self._level[i] = level
             self._level_ok[i] = True
         else:
