@@ -141,6 +141,7 @@ _MAD_TO_SIGMA = 1.4826
 _WARM_MAX = 4096
 _FLAT_MEAN = 8  # warm-up flatness test: samples averaged
 _FLAT_MIN = 8  # warm-up flat-air test: fewest samples in the stretch and before it
+_FLAT_HISTORY = 512  # warm-up flat-air test: its structure is that of this many samples
 _FLAT_EVERY = 4  # the flat-air test runs on every _FLAT_EVERY-th moving warm-up sample
 _PROVISIONAL_ROWS = 256  # warm-up evidence: median over at most this many recent samples
 
@@ -233,22 +234,31 @@ class OursCore:
         nwin = count - start
         if nwin < _FLAT_MIN or start < _FLAT_MIN:
             return False
-        hist = self._mv_value[i, :count]
-        win = hist[start:]
+        win = self._mv_value[i, start:count]
+        # the structure seen: over the last _FLAT_HISTORY moving samples (sorted once: the
+        # median and a quantile by index, np.quantile costs several times more)
+        hist = self._mv_value[i, max(count - _FLAT_HISTORY, 0) : count]
+        med = float(np.sort(hist)[hist.size // 2])
+        dev = np.abs(hist - med)
+        q = min(int(AMPLITUDE_QUANTILE * dev.size), dev.size - 1)
+        structure = float(np.partition(dev, q)[q])
+        allowed = FLAT_AIR_STRUCTURE * structure
+        # (the cheap tests first: no fit can pass if its noise alone fills the allowance)
+        se = sigma * math.sqrt(3.0 / nwin)  # mean standard error of a quadratic fit
+        level = float(win.mean())
+        if 2.0 * K_SIGMA * se >= allowed or level > med + BAND_FRACTION * structure:
+            return False
         u = ang[start:] - ang[start:].mean()
         u = u / max(float(np.max(np.abs(u))), 1e-300)
-        basis = np.stack((np.ones_like(u), u, u * u), axis=1)
-        coef = np.linalg.lstsq(basis, win, rcond=None)[0]
-        fit = basis @ coef
+        basis = np.stack((np.ones_like(u), u, u * u))
+        coef = np.linalg.solve(basis @ basis.T, basis @ win)  # the normal equations, 3 x 3
+        fit = coef @ basis
         resid = win - fit
         s_res = math.sqrt(max(float(resid @ resid) / (nwin - 3), sigma * sigma))
-        se = s_res * math.sqrt(3.0 / nwin)  # mean standard error of a quadratic fit
-        med = float(np.median(hist))
-        structure = float(np.quantile(np.abs(hist - med), AMPLITUDE_QUANTILE))
-        if float(fit.max() - fit.min()) + 2.0 * K_SIGMA * se >= FLAT_AIR_STRUCTURE * structure:
+        se = s_res * math.sqrt(3.0 / nwin)
+        if float(fit.max() - fit.min()) + 2.0 * K_SIGMA * se >= allowed:
             return False
-        level = float(win.mean())
-        if level <= -2.0 * K_SIGMA * se or level > med + BAND_FRACTION * structure:
+        if level <= -2.0 * K_SIGMA * se:
             return False
         self.b[i] = self.direction[i] * level
         self.amp[i] = float(np.quantile(np.abs(hist - level), AMPLITUDE_QUANTILE))
