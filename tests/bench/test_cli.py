@@ -66,6 +66,10 @@ def test_quick_generalization_section_scores_each_run_at_its_own_gain() -> None:
         assert set(metrics["by_gain"]) == {"own"}
         assert 0.0 <= metrics["accuracy"] <= 1.0
         assert set(metrics["per_case"]) == {spec["name"]}
+    prob = section["ours_probability"]["own"]
+    assert 0.0 <= prob["brier"] <= 1.0
+    assert prob["brier_decision"] is not None
+    assert sum(b["n_samples"] for b in prob["reliability"]) == prob["n_samples"]
     assert report["targets"] == []  # reported, not a target
 
 

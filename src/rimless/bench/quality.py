@@ -27,7 +27,7 @@ import numpy as np
 from rimless.bench.report import Section
 from rimless.bench.targets import QUALITY_GAINS, QUALITY_METRICS, planned_target
 from rimless.detect import METHODS, detect
-from rimless.evaluate import evaluate
+from rimless.evaluate import evaluate, probability_scores
 from rimless.params import load_params
 from rimless.recording import Recording
 
@@ -52,7 +52,8 @@ GENERALIZATION_SUITE = "generalization"
 QUICK_GENERALIZATION_RUNS = 4
 """``--quick`` scores the first runs of the generalization suite only (cut like the others)."""
 _OWN = "own"  # the by-gain key of runs scored at the gain their spec names
-_Run: TypeAlias = tuple[str, Recording, Mapping[str, np.ndarray]]  # run name, recording, contact
+# run name, recording, contact, contact probability
+_Run: TypeAlias = tuple[str, Recording, Mapping[str, np.ndarray], Mapping[str, np.ndarray]]
 QUICK_RUNS = 8
 """``--quick`` scores the first runs of the suite only ..."""
 QUICK_DURATION_S = 10.0
@@ -96,7 +97,7 @@ def _score(pairs: list[_Run]) -> dict[str, Any]:
     detected: dict[str, np.ndarray] = {}
     observable: dict[str, np.ndarray] = {}
     rate = pairs[0][1].sample_rate_hz
-    for name, rec, contact in pairs:
+    for name, rec, contact, _ in pairs:
         for motor_id in rec.motor_ids:
             if motor_id not in rec.ground_truth_contact:
                 continue
@@ -106,6 +107,25 @@ def _score(pairs: list[_Run]) -> dict[str, Any]:
             observable[key] = rec.observable(motor_id)
     ev = evaluate(truth, detected, sample_rate_hz=rate, observable=observable)
     return _metrics(ev.pooled)
+
+
+def _probability(pairs: list[_Run]) -> dict[str, Any]:
+    """Calibration of the contact probability over every (run, wheel) of ``pairs``."""
+    truth: dict[str, np.ndarray] = {}
+    prob: dict[str, np.ndarray] = {}
+    decision: dict[str, np.ndarray] = {}
+    observable: dict[str, np.ndarray] = {}
+    for name, rec, contact, probability in pairs:
+        for motor_id in rec.motor_ids:
+            if motor_id not in rec.ground_truth_contact:
+                continue
+            key = f"{name}/{motor_id}"
+            truth[key] = np.asarray(rec.ground_truth_contact[motor_id])
+            prob[key] = np.asarray(probability[motor_id])
+            decision[key] = np.asarray(contact[motor_id])
+            observable[key] = rec.observable(motor_id)
+    scores = probability_scores(truth, prob, observable=observable, decision=decision)
+    return scores.to_dict()
 
 
 def _run_suite(
@@ -144,11 +164,11 @@ def _run_suite(
                 for online in (False, True):
                     res = detect(rec, method=method, online=online, params=params)
                     det = f"{method}/{'online' if online else 'offline'}"
-                    results[key][det].append((spec.name, rec, res.contact))
+                    results[key][det].append((spec.name, rec, res.contact, res.probability))
     detectors: dict[str, Any] = {}
     for det in names:
         by_gain = {k: _score(results[k][det]) for k in keys}
-        per_case = {run: _score([(run, rec, c)]) for run, rec, c in results[keys[0]][det]}
+        per_case = {run: _score([(run, rec, c, p)]) for run, rec, c, p in results[keys[0]][det]}
         method, mode = det.split("/")
         detectors[det] = {
             "method": method,
@@ -194,19 +214,26 @@ def measure_quality(*, quick: bool, progress: Callable[[str], None]) -> Section:
         **data,
         "driving_cases": sorted(driving_runs),
         "ours_online_driving": ours_driving,
+        "ours_probability": {
+            f"{g:g}": _probability(
+                [r for r in results[f"{g:g}"]["ours/online"] if r[0] in driving_runs]
+            )
+            for g in CURRENT_GAINS
+        },
     }
     return Section(name="quality", status="measured", data=data, targets=tuple(targets))
 
 
 def measure_generalization(*, quick: bool, progress: Callable[[str], None]) -> Section:
     """The generalization suite at each run's own gain, every detector (module docstring)."""
-    _, data, _ = _run_suite(
+    _, data, results = _run_suite(
         GENERALIZATION_SUITE,
         (None,),
         quick_runs=QUICK_GENERALIZATION_RUNS,
         quick=quick,
         progress=progress,
     )
+    data["ours_probability"] = {_OWN: _probability(results[_OWN]["ours/online"])}
     data["note"] = (
         "held-out physics (other speeds, controller tunings, compliance, four spokes, loads, "
         "current gains 0.3 and 3); no targets"

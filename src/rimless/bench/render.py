@@ -103,6 +103,16 @@ def _quality(section: Mapping[str, Any]) -> RenderableType:
             metrics = by_gain.get(gain, {})
             cells = [_fmt(metrics.get(key), pattern) for key, _, pattern in _METRICS]
             table.add_row(_short(name), gain, *cells)
+    prob = section.get("ours_probability", {})
+    if prob:
+        where = "all cases" if gains == ["own"] else "driving cases"
+        parts = [
+            f"gain {g}: Brier {_fmt(s.get('brier'), '{:.3f}')} "
+            f"(its 0/1 decision {_fmt(s.get('brier_decision'), '{:.3f}')}), "
+            f"log loss {_fmt(s.get('log_loss'), '{:.3f}')}"
+            for g, s in prob.items()
+        ]
+        table.caption = f"ours/onl contact probability, {where}: " + "; ".join(parts)
     return table
 
 

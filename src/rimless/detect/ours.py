@@ -80,7 +80,9 @@ between the two and the band around it tells neither). A wheel that does not tur
 state (the map is neither tested nor learnt) unless the evidence is unambiguous (a stall or
 jam: the residual above the band at zero speed is published as contact). A disabled drive is
 unobservable: its last decision is kept and published. Delay 0: the decision about sample
-``k`` is published with sample ``k``.
+``k`` is published with sample ``k``, and with it a contact probability
+(:mod:`rimless.detect.probability`: the decision as a prior, wrong with the error rate of the
+layer that published it, updated by the sample's residual).
 """
 
 from __future__ import annotations
@@ -92,6 +94,7 @@ import numpy as np
 
 from rimless.detect.calibration import WheelCalibration
 from rimless.detect.phasemap import PhaseMap
+from rimless.detect.probability import LAYER_ERROR, contact_probability
 from rimless.detect.stream import StreamInput, StreamOutput
 from rimless.params import Params
 
@@ -194,6 +197,7 @@ class OursCore:
         self.cur_prev = [0.0] * m
         self.map = PhaseMap(m, n, crossing_margin=CROSSING_MARGIN)
         self.z_pub = [0] * m
+        self.p_pub = [LAYER_ERROR["warm-up"]] * m  # (z_pub starts at 0)
         self.z_warm = [1] * m
         self.warm_in = [0.0] * m
         self.warm_last = [0.0] * m  # sign of the last provisional excursion out of the band
@@ -359,6 +363,7 @@ class OursCore:
         rows = len(block)
         m = len(self.motor_ids)
         contact = np.empty((rows, m), dtype=np.uint8)
+        prob = np.empty((rows, m))
         filt = np.empty((rows, m))
         free = np.empty((rows, m))
         cont = np.empty((rows, m))
@@ -411,6 +416,9 @@ class OursCore:
             warm = self.warm
             x = [0.0] * m
             level = [0.0] * m
+            ev_y = [0.0] * m
+            ev_th = [0.0] * m
+            ev_cross = [False] * m
             zones = [0.0] * m
             followed = [False] * m
             for i in wheels:
@@ -495,6 +503,11 @@ class OursCore:
                     cur_prev[i] = c
                 x[i] = d * c
                 level[i] = d * b
+                ev_y[i] = y
+                ev_th[i] = th
+                # holding contact through the band, entered from above, within the crossing
+                # angle (the foot upright): the contact hypothesis predicts ~0 as well
+                ev_cross[i] = z_new == 1 and in_band and self.last_zone[i] > 0.0
                 filt[k, i] = d * y + b
                 free[k, i] = b
                 cont[k, i] = b + d * amp
@@ -503,10 +516,19 @@ class OursCore:
             )
             for i in wheels:
                 if not en[i]:
+                    prob[k, i] = self.p_pub[i]
                     continue
                 zp = self.z_warm[i] if warm[i] else self.z[i]
+                layer = "warm-up" if warm[i] else "machine"
+                residual: float | None = None if warm[i] else ev_y[i]
+                expected: float | None = 0.0 if ev_cross[i] else None
                 if pmap.usable(i):
                     zp = pmap.label(i)
+                    layer = "map"
+                    if not warm[i]:
+                        tmpl, lvl = pmap.expected(i)
+                        residual = x[i] - lvl
+                        expected = tmpl - lvl if zp == 1 else None
                     if not warm[i]:
                         # the state machine adopts the map's belief (so it cannot be held in
                         # contact while the map knows the wheel is in the air), and the air
@@ -519,9 +541,21 @@ class OursCore:
                 if dphi[i] <= 0.0 and zones[i] > 0.0 and not warm[i]:
                     zp = 1
                 self.z_pub[i] = zp
+                p_i = contact_probability(
+                    zp,
+                    prior_error=LAYER_ERROR[layer],
+                    residual=residual,
+                    band=ev_th[i],
+                    amplitude=self.amp[i],
+                    k_sigma=K_SIGMA,
+                    amplitude_quantile=AMPLITUDE_QUANTILE,
+                    expected=expected,
+                )
+                self.p_pub[i] = p_i
+                prob[k, i] = p_i
             self._unlock(dphi)
             contact[k] = self.z_pub
-        return StreamOutput(contact, contact.astype(np.float64), filt, free, cont)
+        return StreamOutput(contact, prob, filt, free, cont)
 
     def _unlock(self, dphi: list[float]) -> None:
         # once per spoke period turned (one wheel a tick, only if less than UNLOCK_AIR of that

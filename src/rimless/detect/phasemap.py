@@ -489,6 +489,13 @@ class PhaseMap:
         """The map's label of wheel ``i`` at its angle of the last step."""
         return self._labels[i][self._bin_prev[i]]
 
+    def expected(self, i: int) -> tuple[float, float]:
+        """Wheel ``i``'s (smoothed) template at its angle of the last step, and its air level.
+
+        Direction-normalised current, the template of the current direction of rotation.
+        """
+        return self._smoothed[self._slot[i]][self._bin_prev[i]], self._level[i]
+
     def step(
         self,
         position_rad: _Values,

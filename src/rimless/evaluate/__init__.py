@@ -10,14 +10,24 @@ from rimless.evaluate.metrics import (
     match_touchdowns,
     touchdown_onsets,
 )
+from rimless.evaluate.probability import (
+    LOG_LOSS_EPS,
+    ProbabilityScores,
+    ReliabilityBin,
+    probability_scores,
+)
 
 __all__ = [
     "DEFAULT_MATCH_WINDOW_S",
     "DEFAULT_MIN_AIR_S",
+    "LOG_LOSS_EPS",
     "ContactMetrics",
     "Evaluation",
+    "ProbabilityScores",
+    "ReliabilityBin",
     "align_labels",
     "evaluate",
     "match_touchdowns",
+    "probability_scores",
     "touchdown_onsets",
 ]
