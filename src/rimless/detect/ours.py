@@ -73,10 +73,12 @@ of the warm-up ``b`` is the median over the provisional air (if a quarter of the
 more), else over the period. The warm-up ends early, in the air, at a flat stretch: the last
 ``FLAT_AIR_ANGLE`` of the period turned, whose quadratic fit varies (plus 2 ``K_SIGMA``
 standard errors) by less than ``FLAT_AIR_STRUCTURE`` of the structure seen so far (a contact
-curve turns its gravity term by ~0.3 of its amplitude over that angle), at a level not
-significantly below zero and not above the warm-up's median by more than the band; ``b`` is
-its mean (a stance that is a positive bump only, then the air: the running median lies
-between the two and the band around it tells neither). A wheel that does not turn keeps its
+curve turns its gravity term by ~0.3 of its amplitude over that angle; the structure is the
+larger of the wheel's own and the median of the other wheels', the same drive on every wheel),
+at a level not significantly below zero and not above the warm-up's median by more than the
+band; ``b`` is its mean and the amplitude at least that structure (a stance that is a
+positive bump only, then the air: the running median lies between the two and the band around
+it tells neither). A wheel that does not turn keeps its
 state (the map is neither tested nor learnt) unless the evidence is unambiguous (a stall or
 jam: the residual above the band at zero speed is published as contact). A disabled drive is
 unobservable: its last decision is kept and published. Delay 0: the decision about sample
@@ -210,6 +212,7 @@ class OursCore:
         self._mv_angle = np.zeros((m, _WARM_MAX))
         self._mv_value = np.zeros((m, _WARM_MAX))
         self._mv_count = [0] * m
+        self._structure = [0.0] * m
 
     def _end_warmup(self, done: np.ndarray) -> None:
         rows = np.asarray(self._warm_buf)
@@ -246,6 +249,17 @@ class OursCore:
         dev = np.abs(hist - med)
         q = min(int(AMPLITUDE_QUANTILE * dev.size), dev.size - 1)
         structure = float(np.partition(dev, q)[q])
+        self._structure[i] = structure
+        # the other wheels' structure (their contact amplitude once warm) as well: the same
+        # drive on every wheel, so a wheel whose current has stayed flat from power-up (in the
+        # air before it showed any contact) is flat against the others' contact curves
+        peers = [
+            self._structure[j] if self.warm[j] else self.amp[j]
+            for j in range(len(self.warm))
+            if j != i and self.started[j]
+        ]
+        if peers:
+            structure = max(structure, float(np.median(peers)))
         allowed = FLAT_AIR_STRUCTURE * structure
         # (the cheap tests first: no fit can pass if its noise alone fills the allowance)
         se = sigma * math.sqrt(3.0 / nwin)  # mean standard error of a quadratic fit
@@ -265,7 +279,7 @@ class OursCore:
         if level <= -2.0 * K_SIGMA * se:
             return False
         self.b[i] = self.direction[i] * level
-        self.amp[i] = float(np.quantile(np.abs(hist - level), AMPLITUDE_QUANTILE))
+        self.amp[i] = max(float(np.quantile(np.abs(hist - level), AMPLITUDE_QUANTILE)), structure)
         return True
 
     def _provisional(self, sigma: np.ndarray, dphi: np.ndarray) -> None:
