@@ -71,7 +71,7 @@ within the band, or the means of ``_FLAT_MEAN`` samples within ``K_SIGMA`` of th
 around the median; a contact curve turns its gravity term through the window), air. At the end
 of the warm-up ``b`` is the median over the provisional air (if a quarter of the period or
 more), else over the period. The warm-up ends early, in the air, at a flat stretch: the last
-``FLAT_AIR_ANGLE`` of the period turned, whose quadratic fit varies (plus 2 ``K_SIGMA``
+``FLAT_AIR_ANGLES`` of the period turned, whose quadratic fit varies (plus 2 ``K_SIGMA``
 standard errors) by less than ``FLAT_AIR_STRUCTURE`` of the structure seen so far (a contact
 curve turns its gravity term by ~0.3 of its amplitude over that angle; the structure is the
 larger of the wheel's own and the median of the other wheels', the same drive on every wheel),
@@ -106,7 +106,7 @@ __all__ = [
     "BASELINE_SPOKES",
     "CROSSING_MARGIN",
     "DEEP_FACTOR",
-    "FLAT_AIR_ANGLE",
+    "FLAT_AIR_ANGLES",
     "FLAT_AIR_STRUCTURE",
     "K_SIGMA",
     "MAX_MEAN",
@@ -134,11 +134,13 @@ DEEP_FACTOR = 1.0
 UNLOCK_AIR = 0.1
 """The air level is only unlocked if less than this fraction of the last spoke period turned was
 published as air (the state machine has lost the air)."""
-FLAT_AIR_ANGLE = 0.25
-"""Warm-up: a stretch of this fraction of the spoke period turned, flat, is the air."""
+FLAT_AIR_ANGLES = (0.25, 0.125)
+"""Warm-up: a flat stretch of one of these fractions of the spoke period turned (the last
+samples) is the air; the shorter catches the air phases of slow wheels."""
 FLAT_AIR_STRUCTURE = 0.15
 """Flat: its fitted variation plus 2 K_SIGMA standard errors below this fraction of the
-warm-up's structure (a contact curve turns by ~0.3 of its amplitude over a quarter period)."""
+structure seen, per quarter period of stretch (a contact curve turns by ~0.3 of its amplitude
+over a quarter period)."""
 _DIRECTION_DEADBAND_RAD_S = 0.05
 _TURN_RAD = 2.0 * math.pi
 _QSTEP = 0.02  # relative step of the quantile trackers (converged: +-2 % per sample)
@@ -227,24 +229,24 @@ class OursCore:
             self.amp[i] = float(np.quantile(np.abs(col - self.b[i]), AMPLITUDE_QUANTILE))
 
     def _flat_air(self, i: int, sigma: float) -> bool:
-        # warm-up, wheel i: is the last FLAT_AIR_ANGLE of the spoke period turned the air? In
-        # contact the gravity term turns with the angle (over a quarter period by at least
-        # ~0.3 of its amplitude, n = 3 and 5); in the air the current is flat. So: a quadratic
-        # fit over the stretch whose variation, plus 2 K_SIGMA standard errors, is below
-        # FLAT_AIR_STRUCTURE of the warm-up's structure (its AMPLITUDE_QUANTILE deviation
-        # from its median), at a level not significantly below zero direction-normalised
-        # current (the drive supplies the friction torque in the air) and not above the
-        # warm-up's median by more than the band (a flat high current is a load)
+        # warm-up, wheel i: is the last stretch of FLAT_AIR_ANGLES of the spoke period turned
+        # the air? In contact the gravity term turns with the angle (over a quarter period by
+        # at least ~0.3 of its amplitude, n = 3 and 5, over an eighth by about half that); in
+        # the air the current is flat. So: a quadratic fit over the stretch whose variation,
+        # plus 2 K_SIGMA standard errors, is below FLAT_AIR_STRUCTURE (per quarter period) of
+        # the structure seen (the AMPLITUDE_QUANTILE deviation from the median), at a level not
+        # significantly below zero direction-normalised current (the drive supplies the
+        # friction torque in the air) and not above the warm-up's median by more than the band
+        # (a flat high current is a load); the longest stretch first, the shorter for slow
+        # wheels whose air phase turns less than it
         count = self._mv_count[i]
         ang = self._mv_angle[i, :count]
-        start = int(np.searchsorted(ang, ang[-1] - FLAT_AIR_ANGLE * self.period, side="left"))
-        nwin = count - start
-        if nwin < _FLAT_MIN or start < _FLAT_MIN:
-            return False
-        win = self._mv_value[i, start:count]
+        vals = self._mv_value[i, :count]
         # the structure seen: over the last _FLAT_HISTORY moving samples (sorted once: the
         # median and a quantile by index, np.quantile costs several times more)
-        hist = self._mv_value[i, max(count - _FLAT_HISTORY, 0) : count]
+        hist = vals[max(count - _FLAT_HISTORY, 0) :]
+        if hist.size < 2 * _FLAT_MIN:
+            return False
         med = float(np.sort(hist)[hist.size // 2])
         dev = np.abs(hist - med)
         q = min(int(AMPLITUDE_QUANTILE * dev.size), dev.size - 1)
@@ -260,27 +262,46 @@ class OursCore:
         ]
         if peers:
             structure = max(structure, float(np.median(peers)))
-        allowed = FLAT_AIR_STRUCTURE * structure
-        # (the cheap tests first: no fit can pass if its noise alone fills the allowance)
-        se = sigma * math.sqrt(3.0 / nwin)  # mean standard error of a quadratic fit
-        level = float(win.mean())
-        if 2.0 * K_SIGMA * se >= allowed or level > med + BAND_FRACTION * structure:
-            return False
-        u = ang[start:] - ang[start:].mean()
+        for fraction in FLAT_AIR_ANGLES:
+            start = int(np.searchsorted(ang, ang[-1] - fraction * self.period, side="left"))
+            level = self._flat_level(ang[start:], vals[start:], sigma, structure, fraction)
+            if (
+                start >= _FLAT_MIN
+                and level is not None
+                and level <= med + BAND_FRACTION * structure
+            ):
+                self.b[i] = self.direction[i] * level
+                air = float(np.quantile(np.abs(hist - level), AMPLITUDE_QUANTILE))
+                self.amp[i] = max(air, structure)
+                return True
+        return False
+
+    @staticmethod
+    def _flat_level(
+        ang: np.ndarray, win: np.ndarray, sigma: float, structure: float, fraction: float
+    ) -> float | None:
+        # the mean of a flat stretch (_flat_air), None if it is not flat or too short
+        nwin = win.size
+        if nwin < _FLAT_MIN:
+            return None
+        allowed = FLAT_AIR_STRUCTURE * (4.0 * fraction) * structure
+        # (the cheap test first: no fit can pass if its noise alone fills the allowance)
+        if 2.0 * K_SIGMA * sigma * math.sqrt(3.0 / nwin) >= allowed:
+            return None
+        u = ang - ang.mean()
         u = u / max(float(np.max(np.abs(u))), 1e-300)
         basis = np.stack((np.ones_like(u), u, u * u))
         coef = np.linalg.solve(basis @ basis.T, basis @ win)  # the normal equations, 3 x 3
         fit = coef @ basis
         resid = win - fit
         s_res = math.sqrt(max(float(resid @ resid) / (nwin - 3), sigma * sigma))
-        se = s_res * math.sqrt(3.0 / nwin)
+        se = s_res * math.sqrt(3.0 / nwin)  # mean standard error of a quadratic fit
+        level = float(win.mean())
         if float(fit.max() - fit.min()) + 2.0 * K_SIGMA * se >= allowed:
-            return False
+            return None
         if level <= -2.0 * K_SIGMA * se:
-            return False
-        self.b[i] = self.direction[i] * level
-        self.amp[i] = max(float(np.quantile(np.abs(hist - level), AMPLITUDE_QUANTILE)), structure)
-        return True
+            return None
+        return level
 
     def _provisional(self, sigma: np.ndarray, dphi: np.ndarray) -> None:
         # warm-up evidence, starting from contact (a rover at power-up stands on its wheels):
