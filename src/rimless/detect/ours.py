@@ -247,7 +247,8 @@ class OursCore:
         hist = vals[max(count - _FLAT_HISTORY, 0) :]
         if hist.size < 2 * _FLAT_MIN:
             return False
-        med = float(np.sort(hist)[hist.size // 2])
+        mid = hist.size // 2
+        med = float(np.partition(hist, mid)[mid])
         dev = np.abs(hist - med)
         q = min(int(AMPLITUDE_QUANTILE * dev.size), dev.size - 1)
         structure = float(np.partition(dev, q)[q])
@@ -261,7 +262,7 @@ class OursCore:
             if j != i and self.started[j]
         ]
         if peers:
-            structure = max(structure, float(np.median(peers)))
+            structure = max(structure, sorted(peers)[len(peers) // 2])
         for fraction in FLAT_AIR_ANGLES:
             start = int(np.searchsorted(ang, ang[-1] - fraction * self.period, side="left"))
             level = self._flat_level(ang[start:], vals[start:], sigma, structure, fraction)
@@ -288,16 +289,30 @@ class OursCore:
         # (the cheap test first: no fit can pass if its noise alone fills the allowance)
         if 2.0 * K_SIGMA * sigma * math.sqrt(3.0 / nwin) >= allowed:
             return None
-        u = ang - ang.mean()
-        u = u / max(float(np.max(np.abs(u))), 1e-300)
-        basis = np.stack((np.ones_like(u), u, u * u))
-        coef = np.linalg.solve(basis @ basis.T, basis @ win)  # the normal equations, 3 x 3
-        fit = coef @ basis
-        resid = win - fit
-        s_res = math.sqrt(max(float(resid @ resid) / (nwin - 3), sigma * sigma))
+        # least squares in u (the angle scaled to [-1, 1]) by the normal equations, solved by
+        # Cramer's rule (a handful of dot products: numpy's solvers cost more on 3 x 3)
+        lo, hi = float(ang[0]), float(ang[-1])
+        half = max(0.5 * (hi - lo), 1e-300)
+        u = (ang - 0.5 * (lo + hi)) / half
+        u2 = u * u
+        s1, s2, s3, s4 = float(u.sum()), float(u2.sum()), float(u2 @ u), float(u2 @ u2)
+        t0, t1, t2 = float(win.sum()), float(u @ win), float(u2 @ win)
+        s0 = float(nwin)
+        det = s0 * (s2 * s4 - s3 * s3) - s1 * (s1 * s4 - s2 * s3) + s2 * (s1 * s3 - s2 * s2)
+        if abs(det) <= 1e-12 * s0 * s4 * s4:
+            return None
+        c0 = (t0 * (s2 * s4 - s3 * s3) - s1 * (t1 * s4 - s3 * t2) + s2 * (t1 * s3 - s2 * t2)) / det
+        c1 = (s0 * (t1 * s4 - s3 * t2) - t0 * (s1 * s4 - s2 * s3) + s2 * (s1 * t2 - t1 * s2)) / det
+        c2 = (s0 * (s2 * t2 - t1 * s3) - s1 * (s1 * t2 - t1 * s2) + t0 * (s1 * s3 - s2 * s2)) / det
+        ss_res = float(win @ win) - (c0 * t0 + c1 * t1 + c2 * t2)
+        s_res = math.sqrt(max(ss_res / (nwin - 3), sigma * sigma))
         se = s_res * math.sqrt(3.0 / nwin)  # mean standard error of a quadratic fit
-        level = float(win.mean())
-        if float(fit.max() - fit.min()) + 2.0 * K_SIGMA * se >= allowed:
+        # the fitted curve's range over the stretch: its ends, and its vertex if inside
+        ends = [c0 + c1 * v + c2 * v * v for v in (float(u[0]), float(u[-1]))]
+        if c2 != 0.0 and abs(c1 / (2.0 * c2)) < 1.0:
+            ends.append(c0 - c1 * c1 / (4.0 * c2))
+        level = t0 / s0
+        if max(ends) - min(ends) + 2.0 * K_SIGMA * se >= allowed:
             return None
         if level <= -2.0 * K_SIGMA * se:
             return None
