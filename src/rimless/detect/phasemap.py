@@ -87,8 +87,14 @@ classified ``BINS`` bins at a time, so a stricter quantile than the per-sample `
 P(|N| > 4) = 6e-5 per bin)."""
 CUSUM_ALLOWANCE = 2.0
 """Per-sample allowance of the CUSUM on ``e^2 / s^2`` (its mean is <= 1 while the map fits)."""
-ALARM_LEVEL = 10.0
-"""The CUSUM alarms above this (a contradiction of two band half-widths alarms in ~5 samples)."""
+ALARM_LEVEL = 40.0
+"""The CUSUM alarms above this: a contradiction of 3 noise units (``s``) alarms within 6
+samples, a lifted wheel's missing stance (5 or more) within 2. Below that the map's labels are
+kept: on irregular ground the current's amplitude varies from stance to stance while the
+angles of touchdown and liftoff still hold (an angle-only map fitted in hindsight scores 0.90
+on the benchmark suite's rough runs). Was 10: benchmark gain 1 / 0.1 accuracy 0.872 / 0.818 ->
+0.874 / 0.819, false touchdowns 0.065 / 0.160 -> 0.071 / 0.146, generalization 0.906 -> 0.910
+(false touchdowns 0.074 -> 0.057); 20 was in between."""
 MAP_BAND_FRACTION = 0.1
 """Floor of the template's band half-width, a fraction of the contact amplitude (the air level
 carries spoke-periodic ripple of a few per cent of it that averaging does not remove)."""
