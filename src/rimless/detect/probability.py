@@ -21,7 +21,7 @@ Bayes' rule per sample and wheel, two hypotheses (air, contact):
 So a residual far out of the band makes contact near certain whatever the layer; one in the
 band lowers a contact decision's probability where the contact hypothesis does not predict
 it. During the warm-up ``b`` is unknown and the residual says nothing: the layer's prior.
-The decision stays the layer's (``p > 0.5`` agrees with it on 98.7 % of the benchmark suite's
+The decision stays the layer's (``p > 0.5`` agrees with it on 98.6 % of the benchmark suite's
 samples); docs/detection.md has the calibration measured on the held-out suite.
 """
 
@@ -36,11 +36,12 @@ LAYER_ERROR = {"warm-up": 0.33, "map": 0.11, "machine": 0.25}
 suite's driving cases, both current gains pooled (measured 2026-12-13, docs/detection.md)."""
 EVIDENCE_WEIGHT = 0.5
 """Weight of one sample's log likelihood ratio (module docstring; 1 would treat successive
-residuals as independent: on the held-out generalization suite the Brier score is 0.091 at 1,
-0.087 at 1/2, 0.095 with the prior alone)."""
+residuals as independent: on the generalization suite the Brier score is 0.085 at 1, 0.080 at
+1/2, 0.089 with the prior alone; on the benchmark suite's driving cases 0.127, 0.120, 0.124)."""
 
 _SQRT_2PI = math.sqrt(2.0 * math.pi)
 _SQRT_2 = math.sqrt(2.0)
+_FLAT_SIGMAS = 6.0  # erfc(6 / sqrt 2) / 2 ~ 1e-9
 
 
 def contact_probability(
@@ -66,24 +67,30 @@ def contact_probability(
         return prior
     s = band / k_sigma
     z = residual / s
-    log_air = -0.5 * z * z - math.log(_SQRT_2PI * s)
+    # (log densities up to the common -log(sqrt(2 pi) s), which cancels in the ratio)
+    log_air = -0.5 * z * z
     # contact, anywhere on the gravity curve: uniform on [-a_c, a_c] blurred by N(0, s^2);
     # beyond a_c (impact peaks exceed the amplitude quantile) held at its edge value, so
     # far-out residuals are contact
     a_c = max(amplitude, band) / amplitude_quantile
     y = max(-a_c, min(a_c, residual))
-    cdf_hi = 0.5 * math.erfc((y - a_c) / (_SQRT_2 * s))
-    cdf_lo = 0.5 * math.erfc((y + a_c) / (_SQRT_2 * s))
-    like_curve = max(cdf_hi - cdf_lo, 1e-300) / (2.0 * a_c)
+    if abs(y) < a_c - _FLAT_SIGMAS * s:
+        mass = 1.0  # the blur leaves the uniform's height within 1e-9 here
+    else:
+        cdf_hi = 0.5 * math.erfc((y - a_c) / (_SQRT_2 * s))
+        cdf_lo = 0.5 * math.erfc((y + a_c) / (_SQRT_2 * s))
+        mass = max(cdf_hi - cdf_lo, 1e-300)
+    # the curve's density times sqrt(2 pi) s, in logs
+    log_curve = math.log(mass * _SQRT_2PI * s / (2.0 * a_c))
     if expected is None:
-        log_contact = math.log(like_curve)
+        log_contact = log_curve
     else:
         # an even mixture with the prediction, to within the same noise (log-sum-exp)
         z_c = (residual - expected) / s
-        log_pred = -0.5 * z_c * z_c - math.log(_SQRT_2PI * s)
-        top = max(log_pred, math.log(like_curve))
+        log_pred = -0.5 * z_c * z_c
+        top = max(log_pred, log_curve)
         log_contact = top + math.log(
-            0.5 * math.exp(log_pred - top) + 0.5 * math.exp(math.log(like_curve) - top)
+            0.5 * math.exp(log_pred - top) + 0.5 * math.exp(log_curve - top)
         )
     # the log odds of air against contact, bounded so exp cannot overflow
     log_odds = EVIDENCE_WEIGHT * (log_air - log_contact) + math.log((1.0 - prior) / prior)
