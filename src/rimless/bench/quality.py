@@ -91,40 +91,42 @@ def _metrics(m: Any) -> dict[str, Any]:
     return {k: d.get(k) for k in _KEYS}
 
 
-def _score(pairs: list[_Run]) -> dict[str, Any]:
-    """Pooled metrics over every (run, wheel) of ``pairs``."""
-    truth: dict[str, np.ndarray] = {}
-    detected: dict[str, np.ndarray] = {}
-    observable: dict[str, np.ndarray] = {}
-    rate = pairs[0][1].sample_rate_hz
-    for name, rec, contact, _ in pairs:
-        for motor_id in rec.motor_ids:
-            if motor_id not in rec.ground_truth_contact:
-                continue
-            key = f"{name}/{motor_id}"
-            truth[key] = np.asarray(rec.ground_truth_contact[motor_id])
-            detected[key] = np.asarray(contact[motor_id])
-            observable[key] = rec.observable(motor_id)
-    ev = evaluate(truth, detected, sample_rate_hz=rate, observable=observable)
-    return _metrics(ev.pooled)
+@dataclasses.dataclass(frozen=True, slots=True)
+class _Pooled:
+    """Every (run, wheel) of some runs with ground truth, keyed ``"<run>/<motor id>"``."""
+
+    truth: dict[str, np.ndarray]
+    contact: dict[str, np.ndarray]
+    probability: dict[str, np.ndarray]
+    observable: dict[str, np.ndarray]
 
 
-def _probability(pairs: list[_Run]) -> dict[str, Any]:
-    """Calibration of the contact probability over every (run, wheel) of ``pairs``."""
-    truth: dict[str, np.ndarray] = {}
-    prob: dict[str, np.ndarray] = {}
-    decision: dict[str, np.ndarray] = {}
-    observable: dict[str, np.ndarray] = {}
+def _pool(pairs: list[_Run]) -> _Pooled:
+    pooled = _Pooled({}, {}, {}, {})
     for name, rec, contact, probability in pairs:
         for motor_id in rec.motor_ids:
             if motor_id not in rec.ground_truth_contact:
                 continue
             key = f"{name}/{motor_id}"
-            truth[key] = np.asarray(rec.ground_truth_contact[motor_id])
-            prob[key] = np.asarray(probability[motor_id])
-            decision[key] = np.asarray(contact[motor_id])
-            observable[key] = rec.observable(motor_id)
-    scores = probability_scores(truth, prob, observable=observable, decision=decision)
+            pooled.truth[key] = np.asarray(rec.ground_truth_contact[motor_id])
+            pooled.contact[key] = np.asarray(contact[motor_id])
+            pooled.probability[key] = np.asarray(probability[motor_id])
+            pooled.observable[key] = rec.observable(motor_id)
+    return pooled
+
+
+def _score(pairs: list[_Run]) -> dict[str, Any]:
+    """Pooled metrics over every (run, wheel) of ``pairs``."""
+    p = _pool(pairs)
+    rate = pairs[0][1].sample_rate_hz
+    ev = evaluate(p.truth, p.contact, sample_rate_hz=rate, observable=p.observable)
+    return _metrics(ev.pooled)
+
+
+def _probability(pairs: list[_Run]) -> dict[str, Any]:
+    """Calibration of the contact probability over every (run, wheel) of ``pairs``."""
+    p = _pool(pairs)
+    scores = probability_scores(p.truth, p.probability, observable=p.observable, decision=p.contact)
     return scores.to_dict()
 
 
