@@ -78,10 +78,10 @@ larger of the wheel's own and the median of the other wheels', the same drive on
 at a level not significantly below zero and not above the warm-up's median by more than the
 band; ``b`` is its mean and the amplitude at least that structure (a stance that is a
 positive bump only, then the air: the running median lies between the two and the band around
-it tells neither). A wheel that does not turn keeps its
-state (the map is neither tested nor learnt) unless the evidence is unambiguous (a stall or
-jam: the residual above the band at zero speed is published as contact). A disabled drive is
-unobservable: its last decision is kept and published. Delay 0: the decision about sample
+it tells neither). A wheel that does not turn keeps its state (the map is neither tested nor
+learnt) unless the evidence is unambiguous (a stall or jam: the residual above the band at
+zero speed is published as contact). A disabled drive is unobservable: its last decision is
+kept and published. Delay 0: the decision about sample
 ``k`` is published with sample ``k``, and with it a contact probability
 (:mod:`rimless.detect.probability`: the decision as a prior, wrong with the error rate of the
 layer that published it, updated by the sample's residual).
@@ -242,8 +242,8 @@ class OursCore:
         count = self._mv_count[i]
         ang = self._mv_angle[i, :count]
         vals = self._mv_value[i, :count]
-        # the structure seen: over the last _FLAT_HISTORY moving samples (sorted once: the
-        # median and a quantile by index, np.quantile costs several times more)
+        # the structure seen: over the last _FLAT_HISTORY moving samples (the median and the
+        # quantile by partition: np.quantile costs several times more)
         hist = vals[max(count - _FLAT_HISTORY, 0) :]
         if hist.size < 2 * _FLAT_MIN:
             return False

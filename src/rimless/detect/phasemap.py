@@ -219,13 +219,12 @@ def classify_template(
     entered from below and left above (a spoke transfer: the next foot lands as the last
     leaves) no longer than ``transfer_bins`` either (the width of a step in the template: the
     bins one sample sweeps plus the smoothing window; a longer run is a liftoff, the air and a
-    touchdown; 0, the default, bridges none). A run entered and left
-    above that is not short but falls below the air level (``template < 0``, the foot upright)
-    is a stance whose negative end is within the band: contact up to the most likely change of
-    mean back to the air level after the upright, if that change is significant (the mean of the
-    bins before it below ``-th / sqrt(bins)``), air after it. Other band runs are air.
-    Out-of-band runs of a single bin are outliers (a stance spans many bins).
-    The bins are circular.
+    touchdown; 0, the default, bridges none). A run entered and left above that is not short
+    but falls below the air level (``template < 0``, the foot upright) is a stance whose
+    negative end is within the band: contact up to the most likely change of mean back to the
+    air level after the upright, if that change is significant (the mean of the bins before it
+    below ``-th / sqrt(bins)``), air after it. Other band runs are air. Out-of-band runs of a
+    single bin are outliers (a stance spans many bins). The bins are circular.
     """
     b = int(template.size)
     zone = (template > threshold).astype(np.int8) - (template < -threshold).astype(np.int8)
