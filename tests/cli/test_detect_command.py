@@ -29,6 +29,10 @@ def test_detect_writes_canonical_layout(
         assert f["/time"].shape == (300,)
         assert set(f["/contact"]) == {f"{i:02d}" for i in range(1, 7)}
         assert "/contact_probability/01" in f
+        p = f["/contact_probability/01"][:]
+        assert ((p >= 0.0) & (p <= 1.0)).all()
+        # ours writes a probability; the thesis detectors their 0/1 decision as a float
+        assert ((p > 0.0) & (p < 1.0)).any() == (method == "ours")
     printed = capsys.readouterr().out
     assert "all" in printed
     assert "F1" in printed
