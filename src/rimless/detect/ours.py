@@ -14,8 +14,9 @@ The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
 - zones: ``y > th`` above, ``y < -th`` below, else the band;
 - free -> contact when ``y`` is above (touchdown), or below for ``NEGATIVE_SAMPLES`` samples in
   a row (a load that drives the wheel, e.g. downhill or at start-up);
-- contact -> free when ``y`` enters the band from below (liftoff; mid-way through a spoke
-  transfer this gives the short gap the truth has there too), or stays in the band, entered from
+- contact -> free when ``y`` enters the band from below and is still in it on the next sample
+  (liftoff; a spoke transfer passes through the band within a sample and goes on above: the
+  wheel stays in contact), or stays in the band, entered from
   above, for longer than ``CROSSING_MARGIN`` times the angle the band needs to be crossed (the
   foot upright: the state is kept while the two hypotheses coincide): the smaller of the
   contact curve's crossing ``2 th / slope`` and twice the angle of the descent that led into the
@@ -196,6 +197,7 @@ class OursCore:
         self.descent_rad = [math.inf] * m  # that angle when the band was entered from above
         self.neg_count = [0.0] * m
         self.low = [0.0] * m
+        self.fb_prev = [False] * m
         self.buf = [[0.0] * MAX_MEAN for _ in range(m)]  # newest first
         self.pos_prev = [0.0] * m
         self.cur_prev = [0.0] * m
@@ -517,7 +519,10 @@ class OursCore:
                 # that led into it (th in y within `descent`) if that was steeper (the load taken
                 # over by other wheels, not the gravity curve: the current falls and stays)
                 timeout = CROSSING_MARGIN * min(2.0 * th / slope, 2.0 * descent)
-                lift = z == 1 and in_band and (from_below or band_rad > timeout)
+                # (a liftoff from below only on the second sample in the band: a spoke
+                # transfer passes through the band within one sample and goes on above)
+                lift_below = from_below and self.fb_prev[i]
+                lift = z == 1 and in_band and (lift_below or band_rad > timeout)
                 # free -> contact
                 neg = self.neg_count[i] + 1.0 if zone < 0.0 else 0.0
                 touch = z == 0 and (zone > 0.0 or neg >= NEGATIVE_SAMPLES)
@@ -545,7 +550,8 @@ class OursCore:
                     self.high_rad[i] = high_rad
                     self.descent_rad[i] = descent
                     self.neg_count[i] = neg
-                    if from_below:
+                    self.fb_prev[i] = from_below
+                    if lift_below:
                         self.low[i] = 0.0
                     elif not in_band:
                         self.low[i] = deep
