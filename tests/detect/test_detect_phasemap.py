@@ -387,3 +387,14 @@ def test_classify_template_spoke_transfer_is_contact() -> None:
         )
         np.testing.assert_array_equal(lab[96 - gap :], 1 if contact else 0)
         assert lab[: 96 - gap - 5].all()
+
+
+def test_classify_template_negative_end_then_the_air_level() -> None:
+    # a stance's shallow negative end that does not descend (at gain 0.1 the descent is lost
+    # in the noise), followed by the air level for longer than it: the return to the level
+    # shows the level is right, so the stretch below it is the stance's end, not the air
+    t = np.concatenate([np.full(20, 1.0), np.full(15, -0.05), np.zeros(61)])
+    th = np.full(t.size, 0.1)
+    lab = classify_template(t, th, crossing_scale_bins=1.0, dip_scale_bins=1.0)
+    np.testing.assert_array_equal(lab[:35], 1)
+    np.testing.assert_array_equal(lab[36:], 0)

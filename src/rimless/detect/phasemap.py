@@ -272,7 +272,11 @@ def classify_template(
             # likely change of mean from below the air level to it (the largest -S / sqrt(k),
             # S the sum of the first k bins after the upright), if significant (the mean of
             # those k bins below the band narrowed by averaging, th / sqrt(k)); the rest of the
-            # run is air
+            # run is air. The stretch must descend (the gravity torque of the body falling
+            # forward grows towards liftoff) or be followed by the air level for at least as
+            # long (at gain 0.1 the descent is lost in the noise, but the return to the level
+            # shows the level is right: a flat stretch below a level set a little too high
+            # lasts until the next touchdown)
             up = next((j for j in range(a, e) if xl[j % b] < 0.0), -1)
             if up >= 0:
                 best = th_run
@@ -283,7 +287,10 @@ def classify_template(
                     if score > best:
                         best = score
                         stop = j + 1
-                if stop >= 0 and not _descends(xl, up, stop, NEGATIVE_END_DESCENT * th_run):
+                if stop >= 0 and not (
+                    _descends(xl, up, stop, NEGATIVE_END_DESCENT * th_run)
+                    or _back_at_level(xl, stop, e, min_bins=stop - up, within=0.5 * th_run)
+                ):
                     stop = -1
         if stop >= 0:
             fill(a, stop)
@@ -307,6 +314,18 @@ def classify_template(
         if short or ramp:
             fill(a, e)
     return out
+
+
+def _back_at_level(
+    values: list[float], start: int, stop: int, *, min_bins: int, within: float
+) -> bool:
+    # bins [start, stop) (circularly) are at least min_bins long and their mean is within
+    # `within` of 0 (the air level)
+    if stop - start < max(min_bins, 1):
+        return False
+    b = len(values)
+    mean = sum(values[j % b] for j in range(start, stop)) / (stop - start)
+    return abs(mean) <= within
 
 
 def _descends(values: list[float], start: int, stop: int, by: float) -> bool:
