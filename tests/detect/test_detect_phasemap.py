@@ -393,8 +393,13 @@ def test_classify_template_negative_end_then_the_air_level() -> None:
     # a stance's shallow negative end that does not descend (at gain 0.1 the descent is lost
     # in the noise), followed by the air level for longer than it: the return to the level
     # shows the level is right, so the stretch below it is the stance's end, not the air
-    t = np.concatenate([np.full(20, 1.0), np.full(15, -0.05), np.zeros(61)])
+    t = np.concatenate([np.full(20, 1.0), np.full(15, -0.06), np.zeros(61)])
     th = np.full(t.size, 0.1)
     lab = classify_template(t, th, crossing_scale_bins=1.0, dip_scale_bins=1.0)
     np.testing.assert_array_equal(lab[:35], 1)
     np.testing.assert_array_equal(lab[36:], 0)
+    # a dip of a fifth of the band (the air's ripple after a smoothed bump, a wheel held at a
+    # fixed height) is not a negative end: the air
+    shallow = np.concatenate([np.full(20, 1.0), np.full(25, -0.02), np.zeros(51)])
+    lab = classify_template(shallow, th, crossing_scale_bins=1.0, dip_scale_bins=1.0)
+    np.testing.assert_array_equal(lab[21:], 0)

@@ -61,6 +61,7 @@ __all__ = [
     "MAP_K_SIGMA",
     "MAP_MEMORY_SPOKES",
     "MIN_VISITS",
+    "NEGATIVE_END_DEPTH",
     "NEGATIVE_END_DESCENT",
     "OFFSET_SPOKES",
     "RAMP_DESCENT",
@@ -126,6 +127,11 @@ bins by more than this fraction of the band half-width (the means of its first a
 the body falling forward drives the wheel with a gravity torque that grows towards liftoff; a
 flat stretch below the air level is the air with the level set a little too high (after the
 impact peak of a fast synchronous gait the map labelled whole air phases contact)."""
+NEGATIVE_END_DEPTH = 0.5
+"""A stance's negative end that does not descend (:func:`classify_template`) still counts if its
+mean is this many band half-widths below the air level or more and the level follows it (a
+shallower dip of a smoothed template is the air's ripple or drift, as on a wheel held at a
+fixed height)."""
 RAMP_DESCENT = 2.0 / 3.0
 """A band run crossed from above to below, longer than a crossing, is contact if it descends by
 more than this many band half-widths between its first and last thirds (a ramp: 4/3; a plateau
@@ -273,10 +279,11 @@ def classify_template(
             # S the sum of the first k bins after the upright), if significant (the mean of
             # those k bins below the band narrowed by averaging, th / sqrt(k)); the rest of the
             # run is air. The stretch must descend (the gravity torque of the body falling
-            # forward grows towards liftoff) or be followed by the air level for at least as
-            # long (at gain 0.1 the descent is lost in the noise, but the return to the level
-            # shows the level is right: a flat stretch below a level set a little too high
-            # lasts until the next touchdown)
+            # forward grows towards liftoff), or be NEGATIVE_END_DEPTH band half-widths deep
+            # and followed by the air level for at least as long (at gain 0.1 the descent is
+            # lost in the noise, but the return to the level shows the level is right: a flat
+            # stretch below a level set a little too high lasts until the next touchdown; a
+            # shallower dip of a smoothed template is the air's ripple)
             up = next((j for j in range(a, e) if xl[j % b] < 0.0), -1)
             if up >= 0:
                 best = th_run
@@ -289,7 +296,10 @@ def classify_template(
                         stop = j + 1
                 if stop >= 0 and not (
                     _descends(xl, up, stop, NEGATIVE_END_DESCENT * th_run)
-                    or _back_at_level(xl, stop, e, min_bins=stop - up, within=0.5 * th_run)
+                    or (
+                        -best / math.sqrt(stop - up) <= -NEGATIVE_END_DEPTH * th_run
+                        and _back_at_level(xl, stop, e, min_bins=stop - up, within=0.5 * th_run)
+                    )
                 ):
                     stop = -1
         if stop >= 0:
