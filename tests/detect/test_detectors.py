@@ -275,13 +275,13 @@ def _one_wheel(cur: np.ndarray) -> np.ndarray:
 def test_ours_warmup_free_wheel_is_air_early() -> None:
     # a free-spinning wheel from power-up: white noise around its air level, nothing turning
     # with the angle; before the warm-up ends (one spoke period) the mean of a few samples
-    # staying within its own noise is air, from a quarter period turned on (52 samples; the
+    # staying within its own noise is air, from half a period turned on (104 samples; the
     # first out-of-band mean of three afterwards is an excursion at 3 sigma)
     for seed in range(3):
         cur = 0.2 + np.random.default_rng(seed).normal(0.0, 0.05, 209)
         z = _one_wheel(cur)
-        assert z[:50].all()  # power-up: a rover stands on its wheels
-        np.testing.assert_array_equal(z[75:209], 0)
+        assert z[:100].all()  # power-up: a rover stands on its wheels
+        np.testing.assert_array_equal(z[130:209], 0)
 
 
 def test_ours_warmup_liftoff_from_below() -> None:

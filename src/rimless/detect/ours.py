@@ -67,7 +67,7 @@ follows provisional evidence: the mean of the last ``NEGATIVE_SAMPLES`` currents
 around the median current so far is contact; inside it for longer than the angle the contact
 curve needs to cross it, back into it from below after a stretch below at least that long (a
 liftoff from the stance's negative end; an inertia dip at low speed turns too little), or with
-no structure at all after a quarter period turned (a free-spinning wheel: most single samples
+no structure at all after half a spoke period turned (a free-spinning wheel: most single samples
 within the band, or the means of ``_FLAT_MEAN`` samples within ``K_SIGMA`` of their own noise
 around the median; a contact curve turns its gravity term through the window), air. At the end
 of the warm-up ``b`` is the median over the provisional air (if a quarter of the period or
@@ -353,7 +353,9 @@ class OursCore:
         self.warm_last = np.where(out, zone, np.where(lift, 0.0, last)).tolist()
         warm_in = np.where(out, 0.0, np.asarray(self.warm_in) + dphi)
         self.warm_in = warm_in.tolist()
-        # no structure at all after a quarter period: most deviations inside the band, or the
+        # no structure at all after half a period (at current gain 0.1 a contact curve needs
+        # that long to show above the noise; a quarter called most stances air): most
+        # deviations inside the band, or the
         # mean of _FLAT_MEAN samples within K_SIGMA of its own noise (a contact curve turns
         # its gravity term through the window; a free wheel only shows noise)
         ell = min(_FLAT_MEAN, rows.shape[0])
@@ -361,7 +363,7 @@ class OursCore:
         smooth = (csum[ell - 1 :] - np.vstack([np.zeros((1, rows.shape[1])), csum[:-ell]])) / ell
         smooth_spread = np.quantile(np.abs(smooth - ref), AMPLITUDE_QUANTILE, axis=0)
         flat = ((spread <= th) | (smooth_spread <= K_SIGMA * sigma / math.sqrt(ell))) & (
-            np.asarray(self.turned) >= 0.25 * self.period
+            np.asarray(self.turned) >= 0.5 * self.period
         )
         z = np.where(
             out, 1, np.where((warm_in > timeout) | flat | lift, 0, np.asarray(self.z_warm))
