@@ -31,7 +31,7 @@ import math
 
 __all__ = ["EVIDENCE_WEIGHT", "LAYER_ERROR", "contact_probability"]
 
-LAYER_ERROR = {"warm-up": 0.33, "map": 0.11, "machine": 0.25}
+LAYER_ERROR = {"warm-up": 0.30, "map": 0.11, "machine": 0.24}
 """Probability that the layer's published decision is wrong: its error rate on the benchmark
 suite's driving cases, both current gains pooled (measured 2026-12-13, docs/detection.md)."""
 EVIDENCE_WEIGHT = 0.5
