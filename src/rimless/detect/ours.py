@@ -584,10 +584,10 @@ class OursCore:
                     zp = pmap.label(i)
                     layer = "map"
                     if not warm[i]:
+                        # the probability's evidence: the current against the template
                         tmpl, lvl = pmap.expected(i)
                         residual = x[i] - lvl
                         expected = tmpl - lvl if zp == 1 else None
-                    if not warm[i]:
                         # the state machine adopts the map's belief (so it cannot be held in
                         # contact while the map knows the wheel is in the air), and the air
                         # level follows the current wherever the map says air
