@@ -332,7 +332,7 @@ def test_ours_warmup_flat_air_after_a_positive_stance() -> None:
 
 def test_ours_warmup_flat_air_against_the_other_wheels() -> None:
     # a wheel lifted off early after a shallow stance (-0.15 A for 40 samples), then flat air
-    # with a ripple (0.05 A, 11 samples) that its own noise estimate does not explain: alone,
+    # with a ripple (0.08 A, 11 samples) that its own noise estimate does not explain: alone,
     # it is held in contact for the whole warm-up (its own structure is too small to call
     # anything flat); on a rover whose other wheel shows a contact curve of amplitude 2 A, the
     # same stretch is flat against that, and it is air before the warm-up's spoke period ends
@@ -340,7 +340,7 @@ def test_ours_warmup_flat_air_against_the_other_wheels() -> None:
     k = np.arange(209)
     rng = np.random.default_rng(5)
     peer = np.where(k < 90, 0.1 + 2.0 * np.sin(np.pi * np.minimum(k, 90) / 90), 0.1)
-    lone = np.where(k < 40, -0.15, 0.1 + 0.05 * np.sin(2 * np.pi * k / 11))
+    lone = np.where(k < 40, -0.15, 0.1 + 0.08 * np.sin(2 * np.pi * k / 11))
     cur = np.stack([peer, lone], axis=1) + rng.normal(0.0, 0.01, (k.size, 2))
     vel = np.full(cur.shape, 1.0)
     pos = vel * (k[:, None] * dt)

@@ -51,7 +51,7 @@ air (so neither can lock off the air while the machine is held in contact).
 Unlocking the air level: ``b`` only follows the current in published air inside the band, so a
 level set too high (the warm-up period was all contact, e.g. a positive contact bump without a
 negative end on a tripod gait) sees the real air phases as "below the band" = contact and never
-moves. Once per spoke period turned, if less than ``UNLOCK_AIR`` of it was published as air, the
+moves. Once per spoke period turned, the
 template's flat bottom (:meth:`PhaseMap.low_flat_level`: longer than ``LOW_FLAT_FRACTION`` of the
 period, at the template's minimum, without a trend along it) more than the band below ``b`` is
 taken as the air and ``b`` moves there. A wheel that never leaves the ground has no such stretch:
@@ -72,7 +72,7 @@ within the band, or the means of ``_FLAT_MEAN`` samples within ``K_SIGMA`` of th
 around the median; a contact curve turns its gravity term through the window), air. At the end
 of the warm-up ``b`` is the median over the provisional air (if a quarter of the period or
 more), else over the period. The warm-up ends early, in the air, at a flat stretch: the last
-``FLAT_AIR_ANGLES`` of the period turned, whose quadratic fit varies (plus 2 ``K_SIGMA``
+``FLAT_AIR_ANGLES`` of the period turned, whose quadratic fit varies (plus ``K_SIGMA``
 standard errors) by less than ``FLAT_AIR_STRUCTURE`` of the structure seen so far (a contact
 curve turns its gravity term by ~0.3 of its amplitude over that angle; the structure is the
 larger of the wheel's own and the median of the other wheels', the same drive on every wheel),
@@ -112,7 +112,6 @@ __all__ = [
     "K_SIGMA",
     "MAX_MEAN",
     "NEGATIVE_SAMPLES",
-    "UNLOCK_AIR",
     "OursCore",
 ]
 
@@ -132,14 +131,11 @@ BASELINE_SPOKES = 1.0
 """Memory of the air level, spoke periods turned."""
 DEEP_FACTOR = 1.0
 """A liftoff from below needs the stance to have reached -DEEP_FACTOR th."""
-UNLOCK_AIR = 0.1
-"""The air level is only unlocked if less than this fraction of the last spoke period turned was
-published as air (the state machine has lost the air)."""
 FLAT_AIR_ANGLES = (0.25, 0.125)
 """Warm-up: a flat stretch of one of these fractions of the spoke period turned (the last
 samples) is the air; the shorter catches the air phases of slow wheels."""
 FLAT_AIR_STRUCTURE = 0.15
-"""Flat: its fitted variation plus 2 K_SIGMA standard errors below this fraction of the
+"""Flat: its fitted variation plus K_SIGMA standard errors below this fraction of the
 structure seen, per quarter period of stretch (a contact curve turns by ~0.3 of its amplitude
 over a quarter period)."""
 _DIRECTION_DEADBAND_RAD_S = 0.05
@@ -211,7 +207,6 @@ class OursCore:
         self.warm_below = [0.0] * m  # angle turned in that excursion if below
         self._any_warm = True
         self.unlock_rad = [0.0] * m  # angle turned since the air level was last checked
-        self.unlock_air = [0.0] * m  # angle turned in published air since then
         # warm-up: angle turned and direction-normalised current of each moving sample
         self._mv_angle = np.zeros((m, _WARM_MAX))
         self._mv_value = np.zeros((m, _WARM_MAX))
@@ -235,7 +230,7 @@ class OursCore:
         # the air? In contact the gravity term turns with the angle (over a quarter period by
         # at least ~0.3 of its amplitude, n = 3 and 5, over an eighth by about half that); in
         # the air the current is flat. So: a quadratic fit over the stretch whose variation,
-        # plus 2 K_SIGMA standard errors, is below FLAT_AIR_STRUCTURE (per quarter period) of
+        # plus K_SIGMA standard errors, is below FLAT_AIR_STRUCTURE (per quarter period) of
         # the structure seen (the AMPLITUDE_QUANTILE deviation from the median), at a level not
         # significantly below zero direction-normalised current (the drive supplies the
         # friction torque in the air) and not above the warm-up's median by more than the band
@@ -289,7 +284,7 @@ class OursCore:
             return None
         allowed = FLAT_AIR_STRUCTURE * (4.0 * fraction) * structure
         # (the cheap test first: no fit can pass if its noise alone fills the allowance)
-        if 2.0 * K_SIGMA * sigma * math.sqrt(3.0 / nwin) >= allowed:
+        if K_SIGMA * sigma * math.sqrt(3.0 / nwin) >= allowed:
             return None
         # least squares in u (the angle scaled to [-1, 1]) by the normal equations, solved by
         # Cramer's rule (a handful of dot products: numpy's solvers cost more on 3 x 3)
@@ -314,7 +309,7 @@ class OursCore:
         if c2 != 0.0 and abs(c1 / (2.0 * c2)) < 1.0:
             ends.append(c0 - c1 * c1 / (4.0 * c2))
         level = t0 / s0
-        if max(ends) - min(ends) + 2.0 * K_SIGMA * se >= allowed:
+        if max(ends) - min(ends) + K_SIGMA * se >= allowed:
             return None
         if level <= -2.0 * K_SIGMA * se:
             return None
@@ -616,20 +611,21 @@ class OursCore:
         return StreamOutput(contact, prob, filt, free, cont)
 
     def _unlock(self, dphi: list[float]) -> None:
-        # once per spoke period turned (one wheel a tick, only if less than UNLOCK_AIR of that
-        # period was published as air): a flat bottom of the gait-phase template longer than
-        # LOW_FLAT_FRACTION of the period and more than the band below the air level is the air
-        # the level has locked off (a contact bump without a negative end that filled the
-        # warm-up period: the air phases look "below the band" = contact, so the level never
-        # follows them); a wheel that never leaves the ground has no long flat bottom (its
-        # current follows the gravity curve: PhaseMap.low_flat_level rejects a ramp)
+        # once per spoke period turned (one wheel a tick): a flat bottom of the gait-phase
+        # template longer than LOW_FLAT_FRACTION of the period and more than the band below the
+        # air level is the air the level has locked off (a contact bump without a negative end
+        # that filled the warm-up period: the air phases look "below the band" = contact, so the
+        # level never follows them); a wheel that never leaves the ground has no long flat
+        # bottom (its current follows the gravity curve: PhaseMap.low_flat_level rejects a
+        # ramp). Whatever the machine published meanwhile: a gate on that (only if less than
+        # 10 % of the period was published air) made the unlock hang on the machine's flicker
+        # and so on the refresh schedule (bench17 gain 1, wheel 05: 0.944 or 0.768 as another
+        # wheel's warm-up ended at one sample or another)
         due = -1
         for i, dp in enumerate(dphi):
             if self.warm[i] or dp <= 0.0:
                 continue
             self.unlock_rad[i] += dp
-            if self.z_pub[i] == 0:
-                self.unlock_air[i] += dp
             if self.unlock_rad[i] >= self.period and (
                 due < 0 or self.unlock_rad[i] > self.unlock_rad[due]
             ):
@@ -638,10 +634,6 @@ class OursCore:
             return
         i = due
         self.unlock_rad[i] = 0.0
-        air = self.unlock_air[i]
-        self.unlock_air[i] = 0.0
-        if air >= UNLOCK_AIR * self.period:
-            return
         flat = self.map.low_flat_level(i)
         if flat is None:
             return
