@@ -344,6 +344,13 @@ def test_phase_map_low_flat_level() -> None:
     # the same shape below zero current: the load driving the wheel, not the air
     th = np.full(BINS, 0.1)
     assert low_flat_level(bump - 0.1, th, min_bins=0.25 * BINS) is None
+    # unless a floor below it says so (the other wheels' air levels there: a sensor offset)
+    low = low_flat_level(bump - 0.1, th, min_bins=0.25 * BINS, floor=-0.15)
+    assert low is not None
+    assert abs(low + 0.05) < 1e-9
+    assert low_flat_level(bump - 0.1, th, min_bins=0.25 * BINS, floor=-0.05) is None
+    # a floor above zero does not tighten the sign condition
+    assert low_flat_level(bump, th, min_bins=0.25 * BINS, floor=0.2) is not None
     got = low_flat_level(bump, th, min_bins=0.25 * BINS)
     assert got is not None
     assert abs(got - 0.05) < 1e-9

@@ -634,11 +634,20 @@ class OursCore:
             return
         i = due
         self.unlock_rad[i] = 0.0
-        flat = self.map.low_flat_level(i)
-        if flat is None:
-            return
         d = self.direction[i]
         th = BAND_FRACTION * self.amp[i]
+        # the flat bottom must be above zero (friction), or above the band below the median
+        # of the other wheels' air levels: the same drive and sensor on every wheel, and a
+        # sensor offset (-40 mA on SCOUT at 0.1x current scale) can put the air below zero
+        peers = sorted(
+            self.direction[j] * self.b[j]
+            for j in range(len(self.warm))
+            if j != i and not self.warm[j]
+        )
+        floor = min(0.0, peers[len(peers) // 2] - th) if peers else 0.0
+        flat = self.map.low_flat_level(i, floor=floor)
+        if flat is None:
+            return
         if flat < d * self.b[i] - th:
             self.b[i] = d * flat
 

@@ -379,7 +379,9 @@ def _flat_run(template: np.ndarray, threshold: np.ndarray, *, min_bins: float) -
     return idx
 
 
-def low_flat_level(template: np.ndarray, threshold: np.ndarray, *, min_bins: float) -> float | None:
+def low_flat_level(
+    template: np.ndarray, threshold: np.ndarray, *, min_bins: float, floor: float = 0.0
+) -> float | None:
     """The level of the template's longest flat stretch if it is the air at the bottom.
 
     The stretch (:func:`flat_level`) must span more than ``min_bins``, lie at the template's
@@ -388,9 +390,10 @@ def low_flat_level(template: np.ndarray, threshold: np.ndarray, *, min_bins: flo
     descent is a ramp within the band) and be above zero (the template is the
     direction-normalised current: in the air the drive supplies the friction torque,
     ``sgn(w) I > 0``; a flat stretch below zero is the load driving the wheel, a stance's
-    negative end with the load shared by the other wheels). The air phases of a wheel that
-    leaves the ground sit there; a wheel that never leaves it follows the gravity curve and has
-    no long flat bottom. None otherwise.
+    negative end with the load shared by the other wheels), or above ``floor`` if that is
+    lower (``ours`` passes the band below the other wheels' air levels: a sensor offset can put
+    the air below zero). The air phases of a wheel that leaves the ground sit there; a wheel
+    that never leaves it follows the gravity curve and has no long flat bottom. None otherwise.
     """
     run = _flat_run(template, threshold, min_bins=min_bins)
     if run is None:
@@ -399,7 +402,7 @@ def low_flat_level(template: np.ndarray, threshold: np.ndarray, *, min_bins: flo
     band = _median(threshold)
     third = max(run.size // 3, 1)
     trend = abs(float(template[run[:third]].mean()) - float(template[run[-third:]].mean()))
-    if trend > 0.5 * band or flat > float(template.min()) + 2.0 * band or flat <= 0.0:
+    if trend > 0.5 * band or flat > float(template.min()) + 2.0 * band or flat <= min(floor, 0.0):
         return None
     return flat
 
@@ -499,14 +502,16 @@ class PhaseMap:
     def _reliable(self, i: int) -> bool:
         return self._known[i] and self._fitted[i] >= RELEARN_SPOKES * self.period
 
-    def low_flat_level(self, i: int, *, min_fraction: float = LOW_FLAT_FRACTION) -> float | None:
+    def low_flat_level(
+        self, i: int, *, min_fraction: float = LOW_FLAT_FRACTION, floor: float = 0.0
+    ) -> float | None:
         """:func:`low_flat_level` of wheel ``i``'s template; None while it is not known."""
         if not self._known[i]:
             return None
         slot = self._slot[i]
         t = np.array(self._smoothed[slot])
         th = np.array(self._th[slot])
-        return low_flat_level(t, th, min_bins=min_fraction * self.bins)
+        return low_flat_level(t, th, min_bins=min_fraction * self.bins, floor=floor)
 
     def predict(self) -> tuple[np.ndarray, np.ndarray]:
         """The map's label at each wheel's angle of the last step, and whether it is decisive."""
