@@ -11,6 +11,7 @@ from rimless.detect.phasemap import (
     PhaseMap,
     classify_template,
     flat_level,
+    flat_level_near,
     low_flat_level,
     smooth_template,
 )
@@ -362,6 +363,25 @@ def test_phase_map_low_flat_level() -> None:
     pm = _learnt(ramp, level=0.0)
     assert pm.low_flat_level(0, min_fraction=0.25) is None
     assert flat_level(pm.mean[0], np.full(BINS, 0.1), min_bins=0.25 * BINS) is not None
+
+
+def test_flat_level_near() -> None:
+    frac = (np.arange(BINS) + 0.5) / BINS
+    th = np.full(BINS, 0.05)
+    # nearly always in contact: a bump, short air phases at 0.02 (a sixth of the period each,
+    # one across the wrap), and a stance that crosses the level as a ramp
+    air = (np.abs(frac - 0.5) < 1 / 12) | (frac > 1 - 1 / 24) | (frac < 1 / 24)
+    t = np.where(air, 0.02, 0.6 * np.sin(np.pi * (frac % 0.5) / 0.5))
+    got = flat_level_near(t, th, level=0.0, min_bins=BINS / 8)
+    assert got is not None
+    assert abs(got - 0.02) < 1e-12
+    assert flat_level_near(t, th, level=0.0, min_bins=BINS / 5) is None  # shorter than that
+    assert flat_level_near(t, th, level=0.3, min_bins=BINS / 8) is None  # only crossed there
+    # a ramp through the level over a third of the period is not flat
+    ramp = 0.3 - 0.6 * frac
+    assert flat_level_near(ramp, np.full(BINS, 0.1), level=0.0, min_bins=BINS / 8) is None
+    # everything within the band: no run to tell (the whole template is one level)
+    assert flat_level_near(np.zeros(BINS), th, level=0.0, min_bins=BINS / 8) is None
 
 
 def test_classify_template_slow_crossing_ramp_is_contact() -> None:

@@ -646,6 +646,11 @@ class OursCore:
         )
         floor = min(0.0, peers[len(peers) // 2] - th) if peers else 0.0
         flat = self.map.low_flat_level(i, floor=floor)
+        if flat is None and len(peers) >= 2:
+            # no flat bottom (a wheel nearly always in contact, its air phases short): a flat
+            # stretch at the other wheels' median air level (the air current is friction and
+            # offset, the same drive on every wheel; the load does not enter it)
+            flat = self.map.flat_level_near(i, level=peers[len(peers) // 2])
         if flat is None:
             return
         if flat < d * self.b[i] - th:

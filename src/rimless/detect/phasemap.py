@@ -64,6 +64,7 @@ __all__ = [
     "NEGATIVE_END_DEPTH",
     "NEGATIVE_END_DESCENT",
     "OFFSET_SPOKES",
+    "PEER_FLAT_FRACTION",
     "RAMP_DESCENT",
     "REFRESH_PER_SPOKE",
     "RELEARN_SPOKES",
@@ -72,6 +73,7 @@ __all__ = [
     "PhaseMap",
     "classify_template",
     "flat_level",
+    "flat_level_near",
     "low_flat_level",
     "smooth_template",
 ]
@@ -119,6 +121,10 @@ most ``pi / n``, half the period, and a gravity curve is not flat over all of it
 LOW_FLAT_FRACTION = 0.25
 """A flat bottom of the template (:func:`low_flat_level`) is the air if it spans more than this
 fraction of the spoke period."""
+PEER_FLAT_FRACTION = 0.125
+"""A stretch of the template at the other wheels' air level (:func:`flat_level_near`) is the
+air if it spans more than this fraction of the spoke period (half of ``LOW_FLAT_FRACTION``: it
+need not be the template's bottom, but it must be at a level known from elsewhere)."""
 RELEARN_SPOKES = 1.0
 """After an alarm the map is used again once it has fitted for this many spoke periods."""
 NEGATIVE_END_DESCENT = 0.25
@@ -400,11 +406,56 @@ def low_flat_level(
         return None
     flat = _median(template[run])
     band = _median(threshold)
-    third = max(run.size // 3, 1)
-    trend = abs(float(template[run[:third]].mean()) - float(template[run[-third:]].mean()))
-    if trend > 0.5 * band or flat > float(template.min()) + 2.0 * band or flat <= min(floor, 0.0):
+    if (
+        _trends(template, run, 0.5 * band)
+        or flat > float(template.min()) + 2.0 * band
+        or flat <= min(floor, 0.0)
+    ):
         return None
     return flat
+
+
+def flat_level_near(
+    template: np.ndarray, threshold: np.ndarray, *, level: float, min_bins: float
+) -> float | None:
+    """The level of the template's longest stretch within its band of ``level``, if it is
+    flat and longer than ``min_bins``.
+
+    The stretch is the longest circular run of bins with ``|template - level| <= threshold``;
+    it must span more than ``min_bins`` and have no trend along it (the means of its first and
+    last thirds within half a median band half-width: a gravity curve crosses the level as a
+    ramp). ``ours`` asks it for the other wheels' air level when a wheel's own has locked off
+    the air and its template has no flat bottom (a wheel nearly always in contact whose short
+    air phases still return to the level the other wheels' air has). None otherwise.
+    """
+    near = np.abs(template - level) <= threshold
+    run = _longest_run(near)
+    if run is None or run.size <= min_bins:
+        return None
+    if _trends(template, run, 0.5 * _median(threshold)):
+        return None
+    return _median(template[run])
+
+
+def _longest_run(mask: np.ndarray) -> np.ndarray | None:
+    # the bins of the longest circular run of True in mask (None if there is none, or if all
+    # are True: then there is no run, the whole circle is one level)
+    if not mask.any() or mask.all():
+        return None
+    b = int(mask.size)
+    shift = int(np.flatnonzero(~mask)[0])  # a run cannot wrap over this bin
+    rolled = np.concatenate((mask[shift:], mask[:shift])).view(np.int8)
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], rolled, [0]))))
+    starts, stops = edges[0::2], edges[1::2]
+    k = int(np.argmax(stops - starts))
+    idx: np.ndarray = (np.arange(int(starts[k]), int(stops[k])) + shift) % b
+    return idx
+
+
+def _trends(template: np.ndarray, run: np.ndarray, by: float) -> bool:
+    # the means of the first and last thirds of the run's bins differ by more than `by`
+    third = max(run.size // 3, 1)
+    return abs(float(template[run[:third]].mean()) - float(template[run[-third:]].mean())) > by
 
 
 def _median(values: np.ndarray) -> float:
@@ -512,6 +563,17 @@ class PhaseMap:
         t = np.array(self._smoothed[slot])
         th = np.array(self._th[slot])
         return low_flat_level(t, th, min_bins=min_fraction * self.bins, floor=floor)
+
+    def flat_level_near(
+        self, i: int, *, level: float, min_fraction: float = PEER_FLAT_FRACTION
+    ) -> float | None:
+        """:func:`flat_level_near` of wheel ``i``'s template; None while it is not known."""
+        if not self._known[i]:
+            return None
+        slot = self._slot[i]
+        t = np.array(self._smoothed[slot])
+        th = np.array(self._th[slot])
+        return flat_level_near(t, th, level=level, min_bins=min_fraction * self.bins)
 
     def predict(self) -> tuple[np.ndarray, np.ndarray]:
         """The map's label at each wheel's angle of the last step, and whether it is decisive."""
