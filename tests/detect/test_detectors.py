@@ -284,6 +284,27 @@ def test_ours_warmup_free_wheel_is_air_early() -> None:
         np.testing.assert_array_equal(z[130:209], 0)
 
 
+def test_ours_free_wheel_stopping_stays_air() -> None:
+    # a free wheel turning at 1 rad/s (air current 0.2 A: friction) for two spoke periods,
+    # then stopped with the drive enabled: its current falls to the sensor's offset (-0.1 A),
+    # far below the air level learnt while it turned; at a standstill that is not the negative
+    # end of a stance (it was, sample for sample, while the wheel turned)
+    rng = np.random.default_rng(7)
+    turning, stopped = 2 * 209, 300
+    cur = np.concatenate([np.full(turning, 0.2), np.full(stopped, -0.1)])
+    cur = cur + rng.normal(0.0, 0.01, cur.size)
+    vel = np.concatenate([np.full(turning, 1.0), np.zeros(stopped)])
+    pos = np.cumsum(vel) * 0.01
+    en = np.ones((cur.size, 1), bool)
+    z = OursCore(PARAMS, ["01"], delta_s=0.01).process(
+        StreamInput(cur[:, None], pos[:, None], vel[:, None], en)
+    )
+    np.testing.assert_array_equal(z.contact[250:, 0], 0)
+    # the same current drop while still turning is a stance's negative end
+    z = _one_wheel(cur)
+    assert z[turning + 10 :].all()
+
+
 def test_ours_warmup_liftoff_from_below() -> None:
     # power-up in a stance: the gravity term falls from +1 through 0 to -0.6 A over 80 samples,
     # then the liftoff step back to the air level 0.1 A; within the warm-up the return into

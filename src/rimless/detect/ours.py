@@ -13,7 +13,8 @@ The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
 
 - zones: ``y > th`` above, ``y < -th`` below, else the band;
 - free -> contact when ``y`` is above (touchdown), or below for ``NEGATIVE_SAMPLES`` samples in
-  a row (a load that drives the wheel, e.g. downhill or at start-up);
+  a row while the wheel turns (a load that drives the wheel, e.g. downhill or at start-up; at a
+  standstill a free wheel's current falls from the air level to the sensor's offset);
 - contact -> free when ``y`` enters the band from below and is still in it on the next sample
   (liftoff; a spoke transfer passes through the band within a sample and goes on above: the
   wheel stays in contact), or stays in the band, entered from
@@ -521,7 +522,11 @@ class OursCore:
                 lift_below = from_below and self.fb_prev[i]
                 lift = z == 1 and in_band and (lift_below or band_rad > timeout)
                 # free -> contact
-                neg = self.neg_count[i] + 1.0 if zone < 0.0 else 0.0
+                # (below the band counts only while the wheel turns: at a standstill a free
+                # wheel needs neither friction nor inertia torque, and its current falls from
+                # the air level, learnt while moving, to the sensor's offset)
+                turning = abs(v) >= _DIRECTION_DEADBAND_RAD_S
+                neg = self.neg_count[i] + 1.0 if zone < 0.0 and turning else 0.0
                 touch = z == 0 and (zone > 0.0 or neg >= NEGATIVE_SAMPLES)
                 z_new = 0 if lift else (1 if touch else z)
                 if warm[i]:
