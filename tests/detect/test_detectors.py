@@ -296,10 +296,10 @@ def test_ours_free_wheel_stopping_stays_air() -> None:
     vel = np.concatenate([np.full(turning, 1.0), np.zeros(stopped)])
     pos = np.cumsum(vel) * 0.01
     en = np.ones((cur.size, 1), bool)
-    z = OursCore(PARAMS, ["01"], delta_s=0.01).process(
+    out = OursCore(PARAMS, ["01"], delta_s=0.01).process(
         StreamInput(cur[:, None], pos[:, None], vel[:, None], en)
     )
-    np.testing.assert_array_equal(z.contact[250:, 0], 0)
+    np.testing.assert_array_equal(out.contact[250:, 0], 0)
     # the same current drop while still turning is a stance's negative end
     z = _one_wheel(cur)
     assert z[turning + 10 :].all()

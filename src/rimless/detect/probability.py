@@ -33,7 +33,8 @@ __all__ = ["EVIDENCE_WEIGHT", "LAYER_ERROR", "contact_probability"]
 
 LAYER_ERROR = {"warm-up": 0.26, "map": 0.11, "machine": 0.23}
 """Probability that the layer's published decision is wrong: its error rate on the benchmark
-suite's driving cases, both current gains pooled (measured 2026-12-13 evening, docs/detection.md)."""
+suite's driving cases, both current gains pooled (measured 2026-12-13 evening,
+docs/detection.md)."""
 EVIDENCE_WEIGHT = 0.5
 """Weight of one sample's log likelihood ratio (module docstring; 1 would treat successive
 residuals as independent: on the generalization suite the Brier score is 0.085 at 1, 0.080 at
