@@ -553,27 +553,31 @@ class PhaseMap:
     def _reliable(self, i: int) -> bool:
         return self._known[i] and self._fitted[i] >= RELEARN_SPOKES * self.period
 
+    def _classified(self, i: int) -> tuple[np.ndarray, np.ndarray] | None:
+        # wheel i's smoothed template and its band half-widths as last classified; None while
+        # it is not known
+        if not self._known[i]:
+            return None
+        slot = self._slot[i]
+        return np.array(self._smoothed[slot]), np.array(self._th[slot])
+
     def low_flat_level(
         self, i: int, *, min_fraction: float = LOW_FLAT_FRACTION, floor: float = 0.0
     ) -> float | None:
         """:func:`low_flat_level` of wheel ``i``'s template; None while it is not known."""
-        if not self._known[i]:
+        got = self._classified(i)
+        if got is None:
             return None
-        slot = self._slot[i]
-        t = np.array(self._smoothed[slot])
-        th = np.array(self._th[slot])
-        return low_flat_level(t, th, min_bins=min_fraction * self.bins, floor=floor)
+        return low_flat_level(*got, min_bins=min_fraction * self.bins, floor=floor)
 
     def flat_level_near(
         self, i: int, *, level: float, min_fraction: float = PEER_FLAT_FRACTION
     ) -> float | None:
         """:func:`flat_level_near` of wheel ``i``'s template; None while it is not known."""
-        if not self._known[i]:
+        got = self._classified(i)
+        if got is None:
             return None
-        slot = self._slot[i]
-        t = np.array(self._smoothed[slot])
-        th = np.array(self._th[slot])
-        return flat_level_near(t, th, level=level, min_bins=min_fraction * self.bins)
+        return flat_level_near(*got, level=level, min_bins=min_fraction * self.bins)
 
     def predict(self) -> tuple[np.ndarray, np.ndarray]:
         """The map's label at each wheel's angle of the last step, and whether it is decisive."""
