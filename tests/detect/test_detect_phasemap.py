@@ -365,6 +365,24 @@ def test_phase_map_low_flat_level() -> None:
     assert flat_level(pm.mean[0], np.full(BINS, 0.1), min_bins=0.25 * BINS) is not None
 
 
+def test_phase_map_says_air_where_its_template_does() -> None:
+    # a bump on 60 % of the period, the air on the rest: once known, the map says air at the
+    # air bins (decisively: the bump would have shown there) and not at the bump's
+    frac = (np.arange(BINS) + 0.5) / BINS
+    bump = np.where(frac < 0.6, 0.05 + np.sin(math.pi * frac / 0.6), 0.05)
+    pm = _learnt(bump, level=0.05)
+    said = []
+    for f in (0.8, 0.9, 0.1, 0.3):  # onwards through the air, then into the bump
+        pos = np.array([(10 + f) * PERIOD])
+        cur = np.interp(f, frac, bump, period=1.0)
+        lab, _, _ = _run(pm, np.concatenate([pos - 0.01, pos]), np.full(2, cur), sigma=0.02)
+        said.append(pm.says_air(0))
+        assert said[-1] == (lab[-1] == 0)
+    assert said == [True, True, False, False]
+    # a map that does not know its template says nothing
+    assert not PhaseMap(1, N, crossing_margin=3.0).says_air(0)
+
+
 def test_flat_level_near() -> None:
     frac = (np.arange(BINS) + 0.5) / BINS
     th = np.full(BINS, 0.05)

@@ -18,7 +18,8 @@ The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
 - contact -> free when ``y`` enters the band from below and is still in it on the next sample
   (liftoff; a spoke transfer passes through the band within a sample and goes on above: the
   wheel stays in contact), or stays in the band, entered from
-  above, for longer than ``CROSSING_MARGIN`` times the angle the band needs to be crossed (the
+  above, for longer than ``CROSSING_MARGIN`` (``PRIOR_AIR_MARGIN`` where the gait-phase
+  template says air at the angle) times the angle the band needs to be crossed (the
   foot upright: the state is kept while the two hypotheses coincide): the smaller of the
   contact curve's crossing ``2 th / slope`` and twice the angle of the descent that led into the
   band (from ``2 th`` to ``th``): a current that falls faster than the gravity curve and stays is
@@ -113,6 +114,7 @@ __all__ = [
     "K_SIGMA",
     "MAX_MEAN",
     "NEGATIVE_SAMPLES",
+    "PRIOR_AIR_MARGIN",
     "OursCore",
 ]
 
@@ -130,6 +132,13 @@ NEGATIVE_SAMPLES = 3
 """Samples in a row below the band that mean contact when coming from the air."""
 BASELINE_SPOKES = 1.0
 """Memory of the air level, spoke periods turned."""
+PRIOR_AIR_MARGIN = 1.0
+"""The band entered from above is the air after this many crossing angles (instead of
+``CROSSING_MARGIN``) where the gait-phase template, known but not necessarily published (its fit
+test alarmed within the last spoke period: irregular ground), labels the angle air decisively:
+the prior says a foot upright is not expected there. Benchmark gain 1 / 0.1 accuracy 0.893 /
+0.836 -> 0.897 / 0.837, touchdown recall 0.893 / 0.821 -> 0.907 / 0.826, val 0.894 -> 0.900, the
+other sets unchanged; 0.5 was within 0.001 of it."""
 DEEP_FACTOR = 1.0
 """A liftoff from below needs the stance to have reached -DEEP_FACTOR th."""
 FLAT_AIR_ANGLES = (0.25, 0.125)
@@ -516,7 +525,10 @@ class OursCore:
                 # the crossing angle of the band: from the model's slope, or from the descent
                 # that led into it (th in y within `descent`) if that was steeper (the load taken
                 # over by other wheels, not the gravity curve: the current falls and stays)
-                timeout = CROSSING_MARGIN * min(2.0 * th / slope, 2.0 * descent)
+                # (where the gait-phase template says air at this angle, even while its fit
+                # test keeps it from being published, the stay is the air after one crossing)
+                margin = PRIOR_AIR_MARGIN if pmap.says_air(i) else CROSSING_MARGIN
+                timeout = margin * min(2.0 * th / slope, 2.0 * descent)
                 # (a liftoff from below only on the second sample in the band: a spoke
                 # transfer passes through the band within one sample and goes on above)
                 lift_below = from_below and self.fb_prev[i]

@@ -590,6 +590,12 @@ class PhaseMap:
         """Whether wheel ``i``'s map is reliable and decisive at its angle of the last step."""
         return self._decisive[i][self._bin_prev[i]] and self._reliable(i)
 
+    def says_air(self, i: int) -> bool:
+        """Whether wheel ``i``'s template, once known, labels its angle of the last step air,
+        decisively, whether or not the fit test lets the map be published."""
+        j = self._bin_prev[i]
+        return self._known[i] and self._labels[i][j] == 0 and self._decisive[i][j]
+
     def label(self, i: int) -> int:
         """The map's label of wheel ``i`` at its angle of the last step."""
         return self._labels[i][self._bin_prev[i]]
