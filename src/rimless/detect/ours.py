@@ -53,15 +53,18 @@ air (so neither can lock off the air while the machine is held in contact).
 Unlocking the air level: ``b`` only follows the current in published air inside the band, so a
 level set too high (the warm-up period was all contact, e.g. a positive contact bump without a
 negative end on a tripod gait) sees the real air phases as "below the band" = contact and never
-moves. Once per spoke period turned, the
-template's flat bottom (:meth:`PhaseMap.low_flat_level`: longer than ``LOW_FLAT_FRACTION`` of the
-period, at the template's minimum, without a trend along it) more than the band below ``b`` is
-taken as the air and ``b`` moves there. A wheel that never leaves the ground has no such stretch:
-its current follows the gravity curve (a ramp through the air level). The flat bottom must also
-be above zero direction-normalised current (in the air the drive supplies the friction torque,
+moves. Once per spoke period turned, the template's flat bottom
+(:meth:`PhaseMap.low_flat_level`: longer than ``LOW_FLAT_FRACTION`` of the period, at the
+template's minimum, without a trend along it) more than the band below ``b`` is taken as the air
+and ``b`` moves there. A wheel that never leaves the ground has no such stretch: its current
+follows the gravity curve (a ramp through the air level). The flat bottom must also be above
+zero direction-normalised current (in the air the drive supplies the friction torque,
 ``sgn(w) I > 0``; a flat stretch below zero is the load driving the wheel, a stance's negative
-end with the other wheels sharing the load). A recording whose current sensor has a negative
-offset larger than the air current is not unlocked (the old behaviour).
+end with the other wheels sharing the load), unless the other wheels' air levels are there too
+(a sensor offset larger than the air current). A wheel without such a bottom (nearly always in
+contact) takes a flat stretch at the other wheels' median air level
+(:meth:`PhaseMap.flat_level_near`): the air current is friction and offset, the same drive on
+every wheel, and the load does not enter it.
 
 Start-up: until the wheel has turned one spoke period with the drive enabled, ``b`` is not
 known; the published decision starts at contact (a rover at power-up stands on its wheels) and
