@@ -144,9 +144,10 @@ the prior says a foot upright is not expected there. Benchmark gain 1 / 0.1 accu
 other sets unchanged; 0.5 was within 0.001 of it."""
 DEEP_FACTOR = 1.0
 """A liftoff from below needs the stance to have reached -DEEP_FACTOR th."""
-FLAT_AIR_ANGLES = (0.25, 0.125)
+FLAT_AIR_ANGLES = (0.25, 0.125, 0.0625)
 """Warm-up: a flat stretch of one of these fractions of the spoke period turned (the last
-samples) is the air; the shorter catches the air phases of slow wheels."""
+samples) is the air; the shorter ones catch the air phases of slow wheels (the sixteenth: the
+generalization suite's tripods at 0.25 and 0.5 rad/s 0.922 / 0.951 -> 0.933 / 0.953)."""
 FLAT_AIR_STRUCTURE = 0.15
 """Flat: its fitted variation plus K_SIGMA standard errors below this fraction of the
 structure seen, per quarter period of stretch (a contact curve turns by ~0.3 of its amplitude
