@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from pathlib import Path
@@ -158,7 +159,6 @@ def test_free_spin_is_no_contact() -> None:
 def test_wrapped_encoder_angle_gives_the_same_decisions(method: str) -> None:
     # a controller that reports the wheel angle wrapped to [-pi, pi): the same decisions as
     # the cumulative angle (ours measures the angle turned modulo a revolution)
-    import dataclasses
 
     rec = synthetic_recording(gait="sync", duration_s=6.0, seed=8, noise_fraction=0.05)
     motors = {
@@ -282,6 +282,40 @@ def test_ours_warmup_free_wheel_is_air_early() -> None:
         z = _one_wheel(cur)
         assert z[:100].all()  # power-up: a rover stands on its wheels
         np.testing.assert_array_equal(z[130:209], 0)
+
+
+def _tripod_below_zero(wheels: int) -> tuple[np.ndarray, np.ndarray]:
+    # five-spoke wheels at 2 rad/s, phases staggered: a contact bump over 70 % of the spoke
+    # period, the air flat at -0.05 A (a sensor offset larger than the air current) on the
+    # rest; the decisions and the truth over the last 10 s of 30
+    params = dataclasses.replace(
+        PARAMS, geometry=dataclasses.replace(PARAMS.geometry, spoke_count=5)
+    )
+    dt, speed, period = 0.01, 2.0, 2.0 * math.pi / 5
+    k = np.arange(3000)
+    pos = np.stack([speed * k * dt + j * period / 7 for j in range(wheels)], axis=1)
+    frac = (pos % period) / period
+    cur = np.where(frac < 0.7, -0.05 + 0.25 * np.sin(np.pi * frac / 0.7), -0.05)
+    cur = cur + np.random.default_rng(0).normal(0.0, 0.01, cur.shape)
+    vel = np.full(cur.shape, speed)
+    ids = [f"{j + 1:02d}" for j in range(wheels)]
+    out = OursCore(params, ids, delta_s=dt).process(
+        StreamInput(cur, pos, vel, np.ones(cur.shape, bool))
+    )
+    return out.contact[2000:], frac[2000:] < 0.7
+
+
+def test_ours_air_below_zero_by_consensus_of_the_wheels() -> None:
+    # every wheel's warm-up ends with the air level on the bump; the flat bottom below zero
+    # is not taken as the air by a wheel alone (it could be a stance's negative end), nor by
+    # two, but when the flat bottoms of three or more wheels agree, it is
+    for wheels in (1, 2):
+        z, truth = _tripod_below_zero(wheels)
+        assert (z[~truth] == 1).all()
+    for wheels in (4, 6):
+        z, truth = _tripod_below_zero(wheels)
+        assert (z[~truth] == 0).all()
+        assert (z == truth).mean() > 0.93
 
 
 def test_ours_free_wheel_stopping_stays_air() -> None:

@@ -110,6 +110,7 @@ __all__ = [
     "AMPLITUDE_QUANTILE",
     "BAND_FRACTION",
     "BASELINE_SPOKES",
+    "CONSENSUS_WHEELS",
     "CROSSING_MARGIN",
     "DEEP_FACTOR",
     "FLAT_AIR_ANGLES",
@@ -135,6 +136,12 @@ NEGATIVE_SAMPLES = 3
 """Samples in a row below the band that mean contact when coming from the air."""
 BASELINE_SPOKES = 1.0
 """Memory of the air level, spoke periods turned."""
+CONSENSUS_WHEELS = 3
+"""A flat bottom below zero is the air if this many wheels (and at least half of them) have
+their flat bottoms at that level (:meth:`OursCore._agreed_flat_bottom`): with a sensor offset
+larger than the air current (-40 mA at SCOUT's 0.1x current scale) and every wheel's air level
+locked at power-up, the other wheels' air levels cannot vouch for it. Five-spoke tripods at
+current gain 0.3 on fresh simulator runs: 0.786 / 0.708 -> 0.863 / 0.847."""
 PRIOR_AIR_MARGIN = 1.0
 """The band entered from above is the air after this many crossing angles (instead of
 ``CROSSING_MARGIN``) where the gait-phase template, known but not necessarily published (its fit
@@ -667,6 +674,8 @@ class OursCore:
         )
         floor = min(0.0, peers[len(peers) // 2] - th) if peers else 0.0
         flat = self.map.low_flat_level(i, floor=floor)
+        if flat is None:
+            flat = self._agreed_flat_bottom(i, within=th)
         if flat is None and len(peers) >= 2:
             # no flat bottom (a wheel nearly always in contact, its air phases short): a flat
             # stretch at the other wheels' median air level (the air current is friction and
@@ -676,6 +685,23 @@ class OursCore:
             return
         if flat < d * self.b[i] - th:
             self.b[i] = d * flat
+
+    def _agreed_flat_bottom(self, i: int, *, within: float) -> float | None:
+        # wheel i's flat bottom whatever its sign, if the flat bottoms of CONSENSUS_WHEELS
+        # wheels (i among them, and at least half of all) lie within `within` of it: the air
+        # current (friction and the sensor's offset) is the same on every wheel, a stance's
+        # flat negative end depends on the wheel's share of the load
+        own = self.map.low_flat_level(i, floor=-math.inf)
+        if own is None:
+            return None
+        agree = 1
+        for j in range(len(self.warm)):
+            if j == i or self.warm[j]:
+                continue
+            other = self.map.low_flat_level(j, floor=-math.inf)
+            if other is not None and abs(other - own) <= within:
+                agree += 1
+        return own if agree >= max(CONSENSUS_WHEELS, (len(self.warm) + 1) // 2) else None
 
     def flush(self) -> StreamOutput:
         """Nothing is held (delay 0)."""
