@@ -138,7 +138,7 @@ BASELINE_SPOKES = 1.0
 """Memory of the air level, spoke periods turned."""
 CONSENSUS_WHEELS = 3
 """A flat bottom below zero is the air if this many wheels (and at least half of them) have
-their flat bottoms at that level (:meth:`OursCore._agreed_flat_bottom`): with a sensor offset
+their flat bottoms at that level (:meth:`OursCore._agreed`): with a sensor offset
 larger than the air current (-40 mA at SCOUT's 0.1x current scale) and every wheel's air level
 locked at power-up, the other wheels' air levels cannot vouch for it. Five-spoke tripods at
 current gain 0.3 on fresh simulator runs: 0.786 / 0.708 -> 0.863 / 0.847."""
@@ -665,17 +665,19 @@ class OursCore:
         d = self.direction[i]
         th = BAND_FRACTION * self.amp[i]
         # the flat bottom must be above zero (friction), or above the band below the median
-        # of the other wheels' air levels: the same drive and sensor on every wheel, and a
-        # sensor offset (-40 mA on SCOUT at 0.1x current scale) can put the air below zero
+        # of the other wheels' air levels (the same drive and sensor on every wheel, and a
+        # sensor offset, -40 mA on SCOUT at 0.1x current scale, can put the air below zero),
+        # or agree with the flat bottoms of CONSENSUS_WHEELS wheels
         peers = sorted(
             self.direction[j] * self.b[j]
             for j in range(len(self.warm))
             if j != i and not self.warm[j]
         )
         floor = min(0.0, peers[len(peers) // 2] - th) if peers else 0.0
-        flat = self.map.low_flat_level(i, floor=floor)
-        if flat is None:
-            flat = self._agreed_flat_bottom(i, within=th)
+        bottom = self.map.low_flat_level(i, floor=-math.inf)  # whatever its sign
+        flat = None
+        if bottom is not None and (bottom > floor or self._agreed(i, bottom, within=th)):
+            flat = bottom
         if flat is None and len(peers) >= 2:
             # no flat bottom (a wheel nearly always in contact, its air phases short): a flat
             # stretch at the other wheels' median air level (the air current is friction and
@@ -686,22 +688,19 @@ class OursCore:
         if flat < d * self.b[i] - th:
             self.b[i] = d * flat
 
-    def _agreed_flat_bottom(self, i: int, *, within: float) -> float | None:
-        # wheel i's flat bottom whatever its sign, if the flat bottoms of CONSENSUS_WHEELS
-        # wheels (i among them, and at least half of all) lie within `within` of it: the air
-        # current (friction and the sensor's offset) is the same on every wheel, a stance's
-        # flat negative end depends on the wheel's share of the load
-        own = self.map.low_flat_level(i, floor=-math.inf)
-        if own is None:
-            return None
+    def _agreed(self, i: int, bottom: float, *, within: float) -> bool:
+        # whether the flat bottoms (whatever their sign) of CONSENSUS_WHEELS wheels, wheel i
+        # with its `bottom` among them, and at least half of all, lie within `within` of it:
+        # the air current (friction and the sensor's offset) is the same on every wheel, a
+        # stance's flat negative end depends on the wheel's share of the load
         agree = 1
         for j in range(len(self.warm)):
             if j == i or self.warm[j]:
                 continue
             other = self.map.low_flat_level(j, floor=-math.inf)
-            if other is not None and abs(other - own) <= within:
+            if other is not None and abs(other - bottom) <= within:
                 agree += 1
-        return own if agree >= max(CONSENSUS_WHEELS, (len(self.warm) + 1) // 2) else None
+        return agree >= max(CONSENSUS_WHEELS, (len(self.warm) + 1) // 2)
 
     def flush(self) -> StreamOutput:
         """Nothing is held (delay 0)."""

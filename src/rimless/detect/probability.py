@@ -21,8 +21,8 @@ Bayes' rule per sample and wheel, two hypotheses (air, contact):
 So a residual far out of the band makes contact near certain whatever the layer; one in the
 band lowers a contact decision's probability where the contact hypothesis does not predict
 it. During the warm-up ``b`` is unknown and the residual says nothing: the layer's prior.
-The decision stays the layer's (``p > 0.5`` agrees with it on 98.6 % of the benchmark suite's
-samples); docs/detection.md has the calibration measured on the held-out suite.
+The decision stays the layer's (``p > 0.5`` agrees with it on 98.5 % of the benchmark suite's
+driving samples); docs/detection.md has the calibration measured on the held-out suite.
 """
 
 from __future__ import annotations
