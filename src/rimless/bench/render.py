@@ -134,6 +134,26 @@ def _quality_cases(section: Mapping[str, Any]) -> RenderableType:
     return table
 
 
+def _robustness(section: Mapping[str, Any]) -> RenderableType:
+    table = Table(
+        title=f"Robustness: {section.get('detector', '?')}, driving cases of suite "
+        f"'{section.get('suite', '?')}' ({section.get('runs', '?')} runs), perturbed sensors"
+    )
+    table.add_column("perturbation")
+    table.add_column("gain", justify="right")
+    for _, label, _ in _METRICS:
+        table.add_column(label, justify="right")
+    for name, entry in section.get("perturbations", {}).items():
+        for gain, metrics in entry.get("by_gain", {}).items():
+            cells = [_fmt(metrics.get(key), pattern) for key, _, pattern in _METRICS]
+            table.add_row(name, gain, *cells)
+    table.caption = "; ".join(
+        f"{name}: {entry.get('description', '')}"
+        for name, entry in section.get("perturbations", {}).items()
+    )
+    return table
+
+
 def _throughput(section: Mapping[str, Any]) -> RenderableType:
     table = Table(title="Offline throughput (read, filter, model, detect, short-contact filter)")
     table.add_column("what")
@@ -243,6 +263,7 @@ def _targets(report: Mapping[str, Any]) -> RenderableType:
 _SECTIONS = {
     "quality": (_quality, _quality_cases),
     "generalization": (_quality, _quality_cases),
+    "robustness": (_robustness,),
     "throughput": (_throughput,),
     "scaling": (_scaling,),
     "onboard": (_onboard,),

@@ -33,6 +33,12 @@ def _generalization(*, quick: bool, progress: Progress) -> Section:
     return measure_generalization(quick=quick, progress=progress)
 
 
+def _robustness(*, quick: bool, progress: Progress) -> Section:
+    from rimless.bench.robustness import measure_robustness
+
+    return measure_robustness(quick=quick, progress=progress)
+
+
 def _throughput(*, quick: bool, progress: Progress) -> Section:
     from rimless.bench.throughput import measure_throughput
 
@@ -60,6 +66,7 @@ def _simulator(*, quick: bool, progress: Progress) -> Section:
 SECTIONS: Mapping[str, SectionFunc] = {
     "quality": _quality,
     "generalization": _generalization,
+    "robustness": _robustness,
     "throughput": _throughput,
     "scaling": _scaling,
     "onboard": _onboard,

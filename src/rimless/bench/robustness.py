@@ -1,0 +1,280 @@
+"""Robustness of our detector to what real sensors and loggers do to a recording.
+
+The simulator has one sensor model (noise, ripple, offset, gain spread, jitter, dropped samples:
+:mod:`rimless.sim.sensor`). A rover's controller may report something else: a current averaged
+by the drive, quantised to its resolution, with another offset on each wheel, noise that is not
+white, a slower log, an angle wrapped to one turn. :data:`PERTURBATIONS` are plain functions
+``Recording -> Recording`` that do one such thing each; :func:`measure_robustness` applies every
+one to the benchmark suite's driving runs (:data:`rimless.bench.quality.DRIVING_CASES`) at
+current gain 1 and 0.1 and scores our detector online, self-calibrated, pooled over runs and
+wheels, beside the unperturbed figure. There are no targets: the figures say how much of the
+quality section's score survives a sensor that is not the simulator's.
+
+Amplitudes: a noise amplitude and a quantisation step are the sensor's, in reported amperes,
+the same at both gains (the simulator's own noise is too); an offset or an offset spread is a
+shift of winding current, so it is scaled by the run's current gain.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+from scipy.signal import lfilter, lfilter_zi
+
+from rimless.bench import quality
+from rimless.bench.report import Section
+from rimless.detect import detect
+from rimless.evaluate import evaluate
+from rimless.params import load_params
+from rimless.recording import MotorTrace, Recording
+
+__all__ = [
+    "PERTURBATIONS",
+    "QUICK_RUNS",
+    "Perturbation",
+    "add_red_noise",
+    "decimate",
+    "low_pass_current",
+    "measure_robustness",
+    "offset_current",
+    "quantise_current",
+    "spread_sensors",
+    "wrap_angle",
+]
+
+QUICK_RUNS = 4
+"""``--quick`` scores the first driving runs only, each cut to ``quality.QUICK_DURATION_S``."""
+
+_METRICS = (
+    "accuracy",
+    "f1",
+    "touchdown_recall",
+    "false_touchdown_rate",
+    "latency_ms_median",
+    "latency_ms_p95",
+    "n_samples",
+)
+
+
+def _with_currents(rec: Recording, currents: Mapping[str, np.ndarray]) -> Recording:
+    motors = {
+        m: dataclasses.replace(t, current_a=np.asarray(currents[m], dtype=np.float64))
+        for m, t in rec.motors.items()
+    }
+    return dataclasses.replace(rec, motors=motors)
+
+
+def quantise_current(rec: Recording, *, step_a: float) -> Recording:
+    """The current rounded to multiples of ``step_a`` (a controller's resolution), A."""
+    if not step_a > 0:
+        raise ValueError(f"step_a: must be positive, got {step_a!r}")
+    return _with_currents(
+        rec, {m: np.round(t.current_a / step_a) * step_a for m, t in rec.motors.items()}
+    )
+
+
+def low_pass_current(rec: Recording, *, time_constant_s: float) -> Recording:
+    """The current through a first-order low-pass of ``time_constant_s`` (a drive that reports
+    an averaged current), discretised at the sample rate and started in its steady state at the
+    first sample (``scipy.signal.lfilter`` with ``lfilter_zi``: no start-up transient)."""
+    if not time_constant_s > 0:
+        raise ValueError(f"time_constant_s: must be positive, got {time_constant_s!r}")
+    pole = math.exp(-1.0 / (rec.sample_rate_hz * time_constant_s))
+    b, a = np.array([1.0 - pole]), np.array([1.0, -pole])
+    zi = lfilter_zi(b, a)
+    out = {}
+    for m, t in rec.motors.items():
+        x = t.current_a
+        y, _ = lfilter(b, a, x, zi=zi * (x[0] if x.size else 0.0))
+        out[m] = y
+    return _with_currents(rec, out)
+
+
+def offset_current(rec: Recording, *, offset_a: float) -> Recording:
+    """Every wheel's current shifted by ``offset_a``, A (a sensor zero off by that much)."""
+    return _with_currents(rec, {m: t.current_a + offset_a for m, t in rec.motors.items()})
+
+
+def spread_sensors(
+    rec: Recording, *, offset_a: float, gain_fraction: float, seed: int
+) -> Recording:
+    """Each wheel's current given its own offset, uniform in ``+-offset_a`` (A), and gain,
+    uniform in ``1 +- gain_fraction`` (six sensors that are not alike), drawn from ``seed``."""
+    rng = np.random.default_rng(seed)
+    out = {}
+    for m, t in rec.motors.items():
+        gain = 1.0 + gain_fraction * rng.uniform(-1.0, 1.0)
+        out[m] = gain * t.current_a + offset_a * rng.uniform(-1.0, 1.0)
+    return _with_currents(rec, out)
+
+
+def add_red_noise(rec: Recording, *, std_a: float, pole: float, seed: int) -> Recording:
+    """Every wheel's current plus AR(1) noise ``e[k] = pole e[k-1] + w[k]``, ``w`` white with
+    standard deviation ``std_a`` (A), drawn from ``seed`` (interference that is not white)."""
+    if not 0.0 <= pole < 1.0:
+        raise ValueError(f"pole: must be in [0, 1), got {pole!r}")
+    rng = np.random.default_rng(seed)
+    out = {}
+    for m, t in rec.motors.items():
+        white = rng.normal(0.0, std_a, t.current_a.size)
+        out[m] = t.current_a + lfilter([1.0], [1.0, -pole], white)
+    return _with_currents(rec, out)
+
+
+def wrap_angle(rec: Recording) -> Recording:
+    """The encoder angle reported within one turn, ``[0, 2 pi)`` (a controller that wraps)."""
+    motors = {
+        m: dataclasses.replace(t, position_rad=np.mod(t.position_rad, 2.0 * math.pi))
+        for m, t in rec.motors.items()
+    }
+    return dataclasses.replace(rec, motors=motors)
+
+
+def _every(values: np.ndarray | None, factor: int) -> np.ndarray | None:
+    return None if values is None else np.ascontiguousarray(values[::factor])
+
+
+def decimate(rec: Recording, *, factor: int) -> Recording:
+    """Every ``factor``-th sample (a logger ``factor`` times slower that takes the controller's
+    value when it samples; no averaging), signals and ground truth alike."""
+    if factor < 1:
+        raise ValueError(f"factor: must be at least 1, got {factor!r}")
+    motors = {
+        m: MotorTrace(
+            current_a=np.ascontiguousarray(t.current_a[::factor]),
+            position_rad=np.ascontiguousarray(t.position_rad[::factor]),
+            velocity_rad_s=np.ascontiguousarray(t.velocity_rad_s[::factor]),
+            enabled=_every(t.enabled, factor),
+            velocity_command_rad_s=_every(t.velocity_command_rad_s, factor),
+        )
+        for m, t in rec.motors.items()
+    }
+    return dataclasses.replace(
+        rec,
+        time_s=np.ascontiguousarray(rec.time_s[::factor]),
+        sample_rate_hz=rec.sample_rate_hz / factor,
+        motors=motors,
+        contact={m: np.ascontiguousarray(c[::factor]) for m, c in rec.contact.items()},
+        contact_probability={
+            m: np.ascontiguousarray(p[::factor]) for m, p in rec.contact_probability.items()
+        },
+        ground_truth_contact={
+            m: np.ascontiguousarray(c[::factor]) for m, c in rec.ground_truth_contact.items()
+        },
+        valid=_every(rec.valid, factor),
+    )
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class Perturbation:
+    """One entry of :data:`PERTURBATIONS`.
+
+    Attributes:
+        name: a short key.
+        description: what it does, in words.
+        apply: ``(recording, current gain, seed) -> perturbed recording``.
+    """
+
+    name: str
+    description: str
+    apply: Callable[[Recording, float, int], Recording]
+
+
+PERTURBATIONS: tuple[Perturbation, ...] = (
+    Perturbation("none", "the simulator's recording as it is", lambda r, g, s: r),
+    Perturbation(
+        "quantised-5mA",
+        "current reported in steps of 5 mA",
+        lambda r, g, s: quantise_current(r, step_a=0.005),
+    ),
+    Perturbation(
+        "low-pass-20ms",
+        "current averaged by a first-order low-pass of 20 ms",
+        lambda r, g, s: low_pass_current(r, time_constant_s=0.02),
+    ),
+    Perturbation(
+        "offset-0.3A",
+        "every current shifted by -0.3 A x gain",
+        lambda r, g, s: offset_current(r, offset_a=-0.3 * g),
+    ),
+    Perturbation(
+        "wheel-spread",
+        "each wheel its own offset (+-0.1 A x gain) and gain (+-20 %)",
+        lambda r, g, s: spread_sensors(r, offset_a=0.1 * g, gain_fraction=0.2, seed=s),
+    ),
+    Perturbation(
+        "red-noise",
+        "plus AR(1) noise, pole 0.8, 0.03 A innovations",
+        lambda r, g, s: add_red_noise(r, std_a=0.03, pole=0.8, seed=s),
+    ),
+    Perturbation(
+        "50Hz",
+        "every second sample (a 50 Hz log)",
+        lambda r, g, s: decimate(r, factor=2),
+    ),
+    Perturbation(
+        "wrapped-angle", "encoder angle wrapped to one turn", lambda r, g, s: wrap_angle(r)
+    ),
+)
+"""What :func:`measure_robustness` applies, in order; ``"none"`` is the reference."""
+
+
+def measure_robustness(*, quick: bool, progress: Callable[[str], None]) -> Section:
+    """Our detector, online, on the driving runs under every perturbation (module docstring)."""
+    from rimless.sim import suite
+
+    specs = [s for s in suite(quality.SUITE) if s.case in quality.DRIVING_CASES]
+    if quick:
+        specs = [
+            dataclasses.replace(s, duration_s=min(s.duration_s, quality.QUICK_DURATION_S))
+            for s in specs[:QUICK_RUNS]
+        ]
+    base = load_params()
+    gains = quality.CURRENT_GAINS
+    pools: dict[str, dict[str, tuple[dict[str, Any], ...]]] = {
+        p.name: {f"{g:g}": ({}, {}, {}) for g in gains} for p in PERTURBATIONS
+    }
+    rates: dict[str, float] = {}
+    for i, spec in enumerate(specs):
+        params = spec.params(base)
+        for gain in gains:
+            progress(f"robustness: {i + 1}/{len(specs)} {spec.name} at gain {gain:g}")
+            rec = dataclasses.replace(spec, current_gain=gain).run(params=base)
+            for j, pert in enumerate(PERTURBATIONS):
+                changed = pert.apply(rec, gain, 1000 * i + j)
+                rates[pert.name] = changed.sample_rate_hz
+                res = detect(changed, method="ours", online=True, params=params)
+                truth, contact, observable = pools[pert.name][f"{gain:g}"]
+                for motor_id in changed.motor_ids:
+                    if motor_id not in changed.ground_truth_contact:
+                        continue
+                    key = f"{spec.name}/{motor_id}"
+                    truth[key] = np.asarray(changed.ground_truth_contact[motor_id])
+                    contact[key] = np.asarray(res.contact[motor_id])
+                    observable[key] = changed.observable(motor_id)
+    by_perturbation: dict[str, Any] = {}
+    for pert in PERTURBATIONS:
+        by_gain: dict[str, dict[str, Any]] = {}
+        for gain_key, (truth, contact, observable) in pools[pert.name].items():
+            if not truth:
+                by_gain[gain_key] = dict.fromkeys(_METRICS)
+                continue
+            ev = evaluate(truth, contact, sample_rate_hz=rates[pert.name], observable=observable)
+            d = ev.pooled.to_dict()
+            by_gain[gain_key] = {k: d.get(k) for k in _METRICS}
+        by_perturbation[pert.name] = {"description": pert.description, "by_gain": by_gain}
+    data: dict[str, Any] = {
+        "suite": quality.SUITE,
+        "runs": len(specs),
+        "cases": [s.name for s in specs],
+        "current_gains": [f"{g:g}" for g in gains],
+        "detector": "ours/online",
+        "calibration": "self-calibration per recording (detect() without a calibration)",
+        "perturbations": by_perturbation,
+        "note": "sensor effects the simulator does not have; no targets",
+    }
+    return Section(name="robustness", status="measured", data=data, targets=())
