@@ -6,7 +6,7 @@ renders the same way as a fresh run.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 from rich.console import Console, Group, RenderableType
@@ -86,23 +86,34 @@ def _status_line(name: str, section: Mapping[str, Any]) -> RenderableType | None
     return Text(f"{name}: {status}", style="yellow" if status.startswith("not") else "red")
 
 
-def _quality(section: Mapping[str, Any]) -> RenderableType:
-    gains = [str(g) for g in section.get("current_gains", [])]
-    gain_note = " at each run's own gain" if gains == ["own"] else ""
-    table = Table(
-        title=f"Detection quality, suite '{section.get('suite', '?')}' "
-        f"({len(section.get('cases', []))} cases, pooled over cases and wheels{gain_note})"
-    )
-    table.add_column("detector")
+def _metric_table(
+    title: str, first: str, rows: Iterable[tuple[str, str, Mapping[str, Any]]]
+) -> Table:
+    # one row per (label, gain, pooled metrics), one column per entry of _METRICS
+    table = Table(title=title)
+    table.add_column(first)
     table.add_column("gain", justify="right")
     for _, label, _ in _METRICS:
         table.add_column(label, justify="right")
-    for name, det in section.get("detectors", {}).items():
-        by_gain = det.get("by_gain", {})
-        for gain in gains or list(by_gain):
-            metrics = by_gain.get(gain, {})
-            cells = [_fmt(metrics.get(key), pattern) for key, _, pattern in _METRICS]
-            table.add_row(_short(name), gain, *cells)
+    for label, gain, metrics in rows:
+        cells = [_fmt(metrics.get(key), pattern) for key, _, pattern in _METRICS]
+        table.add_row(label, gain, *cells)
+    return table
+
+
+def _quality(section: Mapping[str, Any]) -> RenderableType:
+    gains = [str(g) for g in section.get("current_gains", [])]
+    gain_note = " at each run's own gain" if gains == ["own"] else ""
+    table = _metric_table(
+        f"Detection quality, suite '{section.get('suite', '?')}' "
+        f"({len(section.get('cases', []))} cases, pooled over cases and wheels{gain_note})",
+        "detector",
+        (
+            (_short(name), gain, det.get("by_gain", {}).get(gain, {}))
+            for name, det in section.get("detectors", {}).items()
+            for gain in gains or list(det.get("by_gain", {}))
+        ),
+    )
     prob = section.get("ours_probability", {})
     if prob:
         where = "all cases" if gains == ["own"] else "driving cases"
@@ -135,18 +146,16 @@ def _quality_cases(section: Mapping[str, Any]) -> RenderableType:
 
 
 def _robustness(section: Mapping[str, Any]) -> RenderableType:
-    table = Table(
-        title=f"Robustness: {section.get('detector', '?')}, driving cases of suite "
-        f"'{section.get('suite', '?')}' ({section.get('runs', '?')} runs), perturbed sensors"
+    table = _metric_table(
+        f"Robustness: {section.get('detector', '?')}, driving cases of suite "
+        f"'{section.get('suite', '?')}' ({section.get('runs', '?')} runs), perturbed sensors",
+        "perturbation",
+        (
+            (name, gain, metrics)
+            for name, entry in section.get("perturbations", {}).items()
+            for gain, metrics in entry.get("by_gain", {}).items()
+        ),
     )
-    table.add_column("perturbation")
-    table.add_column("gain", justify="right")
-    for _, label, _ in _METRICS:
-        table.add_column(label, justify="right")
-    for name, entry in section.get("perturbations", {}).items():
-        for gain, metrics in entry.get("by_gain", {}).items():
-            cells = [_fmt(metrics.get(key), pattern) for key, _, pattern in _METRICS]
-            table.add_row(name, gain, *cells)
     table.caption = "; ".join(
         f"{name}: {entry.get('description', '')}"
         for name, entry in section.get("perturbations", {}).items()
