@@ -33,8 +33,16 @@ from rimless.params import load_params
 from rimless.recording import MotorTrace, Recording
 
 __all__ = [
+    "DECIMATION",
+    "LOW_PASS_TIME_CONSTANT_S",
+    "OFFSET_A",
     "PERTURBATIONS",
+    "QUANTISATION_STEP_A",
     "QUICK_RUNS",
+    "RED_NOISE_POLE",
+    "RED_NOISE_STD_A",
+    "SPREAD_GAIN_FRACTION",
+    "SPREAD_OFFSET_A",
     "Perturbation",
     "add_red_noise",
     "decimate",
@@ -184,37 +192,61 @@ class Perturbation:
     apply: Callable[[Recording, float, int], Recording]
 
 
+QUANTISATION_STEP_A = 0.005
+"""Current resolution of the ``quantised`` perturbation, A (reported amperes). The magnitudes
+below are chosen, not measured: each is a sensor effect a rover's controller plausibly has, at
+a size where it matters against the simulator's 0.03 A noise and SCOUT's 0.05-1 A contact
+currents (ERRATA scale check)."""
+LOW_PASS_TIME_CONSTANT_S = 0.02
+"""Time constant of the ``low-pass`` perturbation (a drive's averaged current), s."""
+OFFSET_A = -0.3
+"""Shift of the ``offset`` perturbation, A of winding current (times the run's current gain)."""
+SPREAD_OFFSET_A = 0.1
+"""Per-wheel offset bound of the ``wheel-spread`` perturbation, A of winding current (times the
+run's current gain)."""
+SPREAD_GAIN_FRACTION = 0.2
+"""Per-wheel gain bound of the ``wheel-spread`` perturbation (dimensionless, +-)."""
+RED_NOISE_STD_A = 0.03
+"""Innovation standard deviation of the ``red-noise`` perturbation, A (reported amperes)."""
+RED_NOISE_POLE = 0.8
+"""Pole of the ``red-noise`` AR(1) process (dimensionless; correlation time ~4.5 samples)."""
+DECIMATION = 2
+"""The ``50Hz`` perturbation keeps every this-many-th sample (100 Hz -> 50 Hz)."""
+
 PERTURBATIONS: tuple[Perturbation, ...] = (
     Perturbation("none", "the simulator's recording as it is", lambda r, g, s: r),
     Perturbation(
         "quantised-5mA",
-        "current reported in steps of 5 mA",
-        lambda r, g, s: quantise_current(r, step_a=0.005),
+        f"current reported in steps of {1e3 * QUANTISATION_STEP_A:g} mA",
+        lambda r, g, s: quantise_current(r, step_a=QUANTISATION_STEP_A),
     ),
     Perturbation(
         "low-pass-20ms",
-        "current averaged by a first-order low-pass of 20 ms",
-        lambda r, g, s: low_pass_current(r, time_constant_s=0.02),
+        f"current averaged by a first-order low-pass of {1e3 * LOW_PASS_TIME_CONSTANT_S:g} ms",
+        lambda r, g, s: low_pass_current(r, time_constant_s=LOW_PASS_TIME_CONSTANT_S),
     ),
     Perturbation(
         "offset-0.3A",
-        "every current shifted by -0.3 A x gain",
-        lambda r, g, s: offset_current(r, offset_a=-0.3 * g),
+        f"every current shifted by {OFFSET_A:g} A x gain",
+        lambda r, g, s: offset_current(r, offset_a=OFFSET_A * g),
     ),
     Perturbation(
         "wheel-spread",
-        "each wheel its own offset (+-0.1 A x gain) and gain (+-20 %)",
-        lambda r, g, s: spread_sensors(r, offset_a=0.1 * g, gain_fraction=0.2, seed=s),
+        f"each wheel its own offset (+-{SPREAD_OFFSET_A:g} A x gain) and gain "
+        f"(+-{100 * SPREAD_GAIN_FRACTION:g} %)",
+        lambda r, g, s: spread_sensors(
+            r, offset_a=SPREAD_OFFSET_A * g, gain_fraction=SPREAD_GAIN_FRACTION, seed=s
+        ),
     ),
     Perturbation(
         "red-noise",
-        "plus AR(1) noise, pole 0.8, 0.03 A innovations",
-        lambda r, g, s: add_red_noise(r, std_a=0.03, pole=0.8, seed=s),
+        f"plus AR(1) noise, pole {RED_NOISE_POLE:g}, {RED_NOISE_STD_A:g} A innovations",
+        lambda r, g, s: add_red_noise(r, std_a=RED_NOISE_STD_A, pole=RED_NOISE_POLE, seed=s),
     ),
     Perturbation(
         "50Hz",
         "every second sample (a 50 Hz log)",
-        lambda r, g, s: decimate(r, factor=2),
+        lambda r, g, s: decimate(r, factor=DECIMATION),
     ),
     Perturbation(
         "wrapped-angle", "encoder angle wrapped to one turn", lambda r, g, s: wrap_angle(r)
