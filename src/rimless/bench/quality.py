@@ -91,36 +91,60 @@ def _metrics(m: Any) -> dict[str, Any]:
     return {k: d.get(k) for k in _KEYS}
 
 
-@dataclasses.dataclass(frozen=True, slots=True)
-class _Pooled:
-    """Every (run, wheel) of some runs with ground truth, keyed ``"<run>/<motor id>"``."""
+@dataclasses.dataclass(slots=True)
+class Pooled:
+    """Every (run, wheel) of some runs with ground truth, keyed ``"<run>/<motor id>"`` (the
+    benchmark sections' pooling; :mod:`rimless.bench.robustness` fills one per perturbation),
+    and the sample rate of the runs (the last one added)."""
 
-    truth: dict[str, np.ndarray]
-    contact: dict[str, np.ndarray]
-    probability: dict[str, np.ndarray]
-    observable: dict[str, np.ndarray]
+    truth: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
+    contact: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
+    probability: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
+    observable: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
+    sample_rate_hz: float = 0.0
 
-
-def _pool(pairs: list[_Run]) -> _Pooled:
-    pooled = _Pooled({}, {}, {}, {})
-    for name, rec, contact, probability in pairs:
+    def add(
+        self,
+        name: str,
+        rec: Recording,
+        contact: Mapping[str, np.ndarray],
+        probability: Mapping[str, np.ndarray],
+    ) -> None:
+        """Add the wheels of run ``name`` that have ground truth."""
+        self.sample_rate_hz = rec.sample_rate_hz
         for motor_id in rec.motor_ids:
             if motor_id not in rec.ground_truth_contact:
                 continue
             key = f"{name}/{motor_id}"
-            pooled.truth[key] = np.asarray(rec.ground_truth_contact[motor_id])
-            pooled.contact[key] = np.asarray(contact[motor_id])
-            pooled.probability[key] = np.asarray(probability[motor_id])
-            pooled.observable[key] = rec.observable(motor_id)
+            self.truth[key] = np.asarray(rec.ground_truth_contact[motor_id])
+            self.contact[key] = np.asarray(contact[motor_id])
+            self.probability[key] = np.asarray(probability[motor_id])
+            self.observable[key] = rec.observable(motor_id)
+
+    def metrics(self) -> dict[str, Any]:
+        """Pooled metrics (``evaluate``) of the decisions; every value None if nothing was
+        added."""
+        if not self.truth:
+            return dict.fromkeys(_KEYS)
+        ev = evaluate(
+            self.truth,
+            self.contact,
+            sample_rate_hz=self.sample_rate_hz,
+            observable=self.observable,
+        )
+        return _metrics(ev.pooled)
+
+
+def _pool(pairs: list[_Run]) -> Pooled:
+    pooled = Pooled()
+    for run in pairs:
+        pooled.add(*run)
     return pooled
 
 
 def _score(pairs: list[_Run]) -> dict[str, Any]:
     """Pooled metrics over every (run, wheel) of ``pairs``."""
-    p = _pool(pairs)
-    rate = pairs[0][1].sample_rate_hz
-    ev = evaluate(p.truth, p.contact, sample_rate_hz=rate, observable=p.observable)
-    return _metrics(ev.pooled)
+    return _pool(pairs).metrics()
 
 
 def _probability(pairs: list[_Run]) -> dict[str, Any]:

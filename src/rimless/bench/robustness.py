@@ -28,7 +28,6 @@ from scipy.signal import lfilter, lfilter_zi
 from rimless.bench import quality
 from rimless.bench.report import Section
 from rimless.detect import detect
-from rimless.evaluate import evaluate
 from rimless.params import load_params
 from rimless.recording import MotorTrace, Recording
 
@@ -56,16 +55,6 @@ __all__ = [
 
 QUICK_RUNS = 4
 """``--quick`` scores the first driving runs only, each cut to ``quality.QUICK_DURATION_S``."""
-
-_METRICS = (
-    "accuracy",
-    "f1",
-    "touchdown_recall",
-    "false_touchdown_rate",
-    "latency_ms_median",
-    "latency_ms_p95",
-    "n_samples",
-)
 
 
 def _with_currents(rec: Recording, currents: Mapping[str, np.ndarray]) -> Recording:
@@ -267,10 +256,7 @@ def measure_robustness(*, quick: bool, progress: Callable[[str], None]) -> Secti
         ]
     base = load_params()
     gains = quality.CURRENT_GAINS
-    pools: dict[str, dict[str, tuple[dict[str, Any], ...]]] = {
-        p.name: {f"{g:g}": ({}, {}, {}) for g in gains} for p in PERTURBATIONS
-    }
-    rates: dict[str, float] = {}
+    pools = {p.name: {f"{g:g}": quality.Pooled() for g in gains} for p in PERTURBATIONS}
     for i, spec in enumerate(specs):
         params = spec.params(base)
         for gain in gains:
@@ -278,26 +264,11 @@ def measure_robustness(*, quick: bool, progress: Callable[[str], None]) -> Secti
             rec = dataclasses.replace(spec, current_gain=gain).run(params=base)
             for j, pert in enumerate(PERTURBATIONS):
                 changed = pert.apply(rec, gain, 1000 * i + j)
-                rates[pert.name] = changed.sample_rate_hz
                 res = detect(changed, method="ours", online=True, params=params)
-                truth, contact, observable = pools[pert.name][f"{gain:g}"]
-                for motor_id in changed.motor_ids:
-                    if motor_id not in changed.ground_truth_contact:
-                        continue
-                    key = f"{spec.name}/{motor_id}"
-                    truth[key] = np.asarray(changed.ground_truth_contact[motor_id])
-                    contact[key] = np.asarray(res.contact[motor_id])
-                    observable[key] = changed.observable(motor_id)
+                pools[pert.name][f"{gain:g}"].add(spec.name, changed, res.contact, res.probability)
     by_perturbation: dict[str, Any] = {}
     for pert in PERTURBATIONS:
-        by_gain: dict[str, dict[str, Any]] = {}
-        for gain_key, (truth, contact, observable) in pools[pert.name].items():
-            if not truth:
-                by_gain[gain_key] = dict.fromkeys(_METRICS)
-                continue
-            ev = evaluate(truth, contact, sample_rate_hz=rates[pert.name], observable=observable)
-            d = ev.pooled.to_dict()
-            by_gain[gain_key] = {k: d.get(k) for k in _METRICS}
+        by_gain = {gain_key: pool.metrics() for gain_key, pool in pools[pert.name].items()}
         by_perturbation[pert.name] = {"description": pert.description, "by_gain": by_gain}
     data: dict[str, Any] = {
         "suite": quality.SUITE,
