@@ -673,7 +673,8 @@ class OursCore:
             for j in range(len(self.warm))
             if j != i and not self.warm[j]
         )
-        floor = min(0.0, peers[len(peers) // 2] - th) if peers else 0.0
+        peer_air = peers[len(peers) // 2] if peers else 0.0
+        floor = min(0.0, peer_air - th) if peers else 0.0
         bottom = self.map.low_flat_level(i, floor=-math.inf)  # whatever its sign
         flat = None
         if bottom is not None and (bottom > floor or self._agreed(i, bottom, within=th)):
@@ -682,7 +683,7 @@ class OursCore:
             # no flat bottom (a wheel nearly always in contact, its air phases short): a flat
             # stretch at the other wheels' median air level (the air current is friction and
             # offset, the same drive on every wheel; the load does not enter it)
-            flat = self.map.flat_level_near(i, level=peers[len(peers) // 2])
+            flat = self.map.flat_level_near(i, level=peer_air)
         if flat is None:
             return
         if flat < d * self.b[i] - th:
