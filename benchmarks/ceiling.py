@@ -1,0 +1,252 @@
+"""How well can contact be told at all on the benchmark suite? A supervised, hindsight ceiling.
+
+Issue 4 asks our detector, causal and unsupervised, for accuracy and F1 >= 0.97 on the driving
+cases of the simulator's benchmark suite. This script measures what a detector given far more
+than ours gets reaches on the same recordings, scored the same way
+(:class:`rimless.bench.quality.Pooled`: :func:`rimless.evaluate.evaluate` where the drive is
+on, pooled over the driving runs and wheels, at current gain 1 and 0.1):
+
+``map``
+    the truth's own gait-phase map: per wheel and run, the contact fraction of the ground truth
+    in each of 96 bins of the spoke period (the encoder angle), thresholded at 1/2. The best any
+    detector that decides from the angle alone can do, knowing the answer.
+``current``
+    a gradient-boosted tree classifier (LightGBM) trained on the ground truth of the other runs
+    (leave one run out, both gains of a run held out together), on the direction-normalised
+    current ``sgn(w) I`` of the wheel scaled by its own hindsight percentiles (5th to 95th),
+    from 120 samples before to 120 after the sample (31 lags around it, 12 far lags, moving
+    mean, max, min over 31 and 101 samples), the wheel speed and its change, and the median of
+    the other wheels' scaled currents. It sees the future and has been taught on labels.
+``map+current``
+    the same classifier given the truth map of the held-out run as well (at the sample's bin
+    and at 2, 4 and 8 bins either side).
+
+``map+current`` is a ceiling for detectors that use the wheel's current and angle: it knows
+where in the spoke period this very run touches down, sees 1.2 s ahead, and learnt from labels
+what the current looks like around a contact. Where it stays below a target, the recordings do
+not carry the information the target asks for (a foot touching while the other wheels carry
+the load, for instance, leaves the motor current unchanged).
+
+It needs LightGBM, which rimless does not otherwise use: ``pip install -e '.[ceiling]'``.
+Run::
+
+    python benchmarks/ceiling.py                  # whole suite: ~3 min simulation + ~6 min fits
+    python benchmarks/ceiling.py --runs 4 --json ceiling.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
+
+from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, SUITE, Pooled
+from rimless.errors import RimlessError
+from rimless.io.atomic import atomic_write, check_writable
+from rimless.params import load_params
+from rimless.recording import Recording
+
+MAP_BINS = 96
+"""Bins of the spoke period in the truth map (the gait-phase map of ``ours`` has 96 as well)."""
+MAP_NEIGHBOURS = (-8, -4, -2, 2, 4, 8)
+"""Bins either side of the sample's at which the classifier sees the truth map as well."""
+NEAR_LAGS = 15
+"""Samples either side of the sample given to the classifier one by one."""
+FAR_LAGS = (20, 30, 45, 60, 90, 120)
+"""Further lags (samples), before and after."""
+WINDOWS = (31, 101)
+"""Moving mean, max and min over these many samples, centred."""
+VARIANTS = ("map", "current", "map+current")
+TREES = 200
+"""Boosting rounds (LightGBM, 31 leaves, learning rate 0.1)."""
+
+
+def truth_map(
+    position_rad: np.ndarray, truth: np.ndarray, observable: np.ndarray, spoke_count: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-sample bin of the spoke period and contact fraction of the ground truth per bin."""
+    period = 2.0 * math.pi / spoke_count
+    bins = np.floor(np.mod(position_rad, period) / period * MAP_BINS).astype(np.int64)
+    bins = np.minimum(bins, MAP_BINS - 1)
+    counts = np.bincount(bins[observable], minlength=MAP_BINS)
+    hits = np.bincount(bins[observable], truth[observable].astype(float), minlength=MAP_BINS)
+    return bins, hits / np.maximum(counts, 1)
+
+
+def scaled_current(rec: Recording, motor_id: str) -> np.ndarray:
+    """``sgn(w) I`` of one wheel, less its median, over its 5th-95th percentile range."""
+    trace = rec.motors[motor_id]
+    x = np.sign(trace.velocity_rad_s) * trace.current_a
+    obs = rec.observable(motor_id)
+    if not obs.any():
+        return np.zeros_like(x)
+    spread = float(np.percentile(x[obs], 95) - np.percentile(x[obs], 5))
+    return (x - float(np.median(x[obs]))) / max(spread, 1e-12)
+
+
+def _shifted(x: np.ndarray, lags: Sequence[int]) -> np.ndarray:
+    """Columns ``x[k + lag]``, the ends repeating the first or last sample."""
+    pad = max(abs(v) for v in lags)
+    xp = np.pad(x, pad, mode="edge")
+    return np.stack([xp[pad + v : pad + v + x.size] for v in lags], axis=1)
+
+
+def wheel_features(
+    rec: Recording, motor_id: str, spoke_count: int, scaled: Mapping[str, np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Current features and truth-map features of one wheel, one row per sample."""
+    x = scaled[motor_id]
+    trace = rec.motors[motor_id]
+    obs = rec.observable(motor_id)
+    speed = np.abs(trace.velocity_rad_s)
+    speed = speed / max(float(np.median(speed[obs])) if obs.any() else 1.0, 1e-12)
+    others = [scaled[m] for m in rec.motor_ids if m != motor_id]
+    peers = np.median(np.stack(others), axis=0) if others else np.zeros_like(x)
+    lags = [*range(-NEAR_LAGS, NEAR_LAGS + 1), *FAR_LAGS, *(-v for v in FAR_LAGS)]
+    moving = []
+    for w in WINDOWS:
+        moving += [uniform_filter1d(x, w), maximum_filter1d(x, w), minimum_filter1d(x, w)]
+    current = np.column_stack([_shifted(x, lags), *moving, speed, np.gradient(speed), peers])
+    truth = np.asarray(rec.ground_truth_contact[motor_id]).astype(bool)
+    bins, frac = truth_map(trace.position_rad, truth, obs, spoke_count)
+    phase = np.column_stack([frac[(bins + v) % MAP_BINS] for v in (0, *MAP_NEIGHBOURS)])
+    return current, phase
+
+
+@dataclasses.dataclass(slots=True)
+class Prepared:
+    """One recording with its features per wheel (:func:`wheel_features`)."""
+
+    name: str
+    rec: Recording
+    current: dict[str, np.ndarray]
+    phase: dict[str, np.ndarray]
+
+
+def prepare(name: str, rec: Recording, spoke_count: int) -> Prepared:
+    """The features of every wheel of ``rec`` (run ``name``)."""
+    scaled = {m: scaled_current(rec, m) for m in rec.motor_ids}
+    feats = {m: wheel_features(rec, m, spoke_count, scaled) for m in rec.motor_ids}
+    return Prepared(
+        name, rec, {m: f[0] for m, f in feats.items()}, {m: f[1] for m, f in feats.items()}
+    )
+
+
+def _simulate(runs: int | None, progress: Callable[[str], None]) -> list[tuple[str, Prepared]]:
+    from rimless.sim import suite
+
+    base = load_params()
+    specs = [s for s in suite(SUITE) if s.case in DRIVING_CASES][:runs]
+    out = []
+    for i, spec in enumerate(specs):
+        spokes = spec.params(base).geometry.spoke_count
+        for gain in CURRENT_GAINS:
+            progress(f"simulating {i + 1}/{len(specs)} {spec.name} at gain {gain:g}")
+            rec = dataclasses.replace(spec, current_gain=gain).run(params=base)
+            out.append((f"{gain:g}", prepare(spec.name, rec, spokes)))
+    return out
+
+
+def _columns(run: Prepared, motor_id: str, variant: str) -> np.ndarray:
+    if variant == "current":
+        return run.current[motor_id]
+    return np.column_stack([run.current[motor_id], run.phase[motor_id]])
+
+
+def fit_predict(
+    train: Sequence[Prepared], test: Sequence[Prepared], variant: str, *, trees: int = TREES
+) -> list[dict[str, np.ndarray]]:
+    """Fit the classifier of ``variant`` ("current" or "map+current") on ``train``'s ground
+    truth where the drive is on; its 0/1 contact for every wheel and sample of each ``test``."""
+    import lightgbm as lgb
+
+    xs, ys = [], []
+    for run in train:
+        for m in run.rec.motor_ids:
+            obs = run.rec.observable(m)
+            xs.append(_columns(run, m, variant)[obs])
+            ys.append(np.asarray(run.rec.ground_truth_contact[m])[obs].astype(float))
+    model = lgb.train(
+        {
+            "objective": "binary",
+            "num_leaves": 31,
+            "learning_rate": 0.1,
+            "verbose": -1,
+            "num_threads": 2,
+            "deterministic": True,
+            "seed": 0,
+        },
+        lgb.Dataset(np.concatenate(xs), np.concatenate(ys)),
+        trees,
+    )
+    return [
+        {
+            m: (model.predict(_columns(run, m, variant)) > 0.5).astype(np.uint8)
+            for m in run.rec.motor_ids
+        }
+        for run in test
+    ]
+
+
+def measure(
+    *, runs: int | None = None, progress: Callable[[str], None] = lambda s: None
+) -> dict[str, dict[str, dict[str, Any]]]:
+    """Pooled metrics per variant and gain (module docstring)."""
+    sims = _simulate(runs, progress)
+    names = sorted({run.name for _, run in sims})
+    pools = {v: {f"{g:g}": Pooled() for g in CURRENT_GAINS} for v in VARIANTS}
+    for run_name in names:
+        test = [(g, r) for g, r in sims if r.name == run_name]
+        train = [r for _, r in sims if r.name != run_name]
+        for g, r in test:
+            contact = {m: (r.phase[m][:, 0] > 0.5).astype(np.uint8) for m in r.rec.motor_ids}
+            pools["map"][g].add(r.name, r.rec, contact, contact)
+        for variant in ("current", "map+current"):
+            progress(f"fitting {variant} without {run_name}")
+            predicted = fit_predict(train, [r for _, r in test], variant)
+            for (g, r), contact in zip(test, predicted, strict=True):
+                pools[variant][g].add(r.name, r.rec, contact, contact)
+    return {v: {g: p.metrics() for g, p in by_gain.items()} for v, by_gain in pools.items()}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=None, help="first N driving runs only")
+    ap.add_argument("--json", default=None, help="also write the figures to this file")
+    ap.add_argument("--force", action="store_true", help="overwrite an existing --json file")
+    args = ap.parse_args(argv)
+    try:
+        import lightgbm  # noqa: F401
+    except ImportError:
+        print("ceiling.py needs LightGBM: pip install -e '.[ceiling]'", file=sys.stderr)
+        return 2
+    if args.json:
+        try:
+            check_writable(args.json, force=args.force)
+        except RimlessError as exc:
+            print(f"ceiling.py: {exc}", file=sys.stderr)
+            return 2
+    result = measure(runs=args.runs, progress=lambda s: print(s, file=sys.stderr, flush=True))
+    keys = ("accuracy", "f1", "touchdown_recall", "false_touchdown_rate")
+    keys += ("latency_ms_median", "latency_ms_p95")
+    print("| ceiling | gain | " + " | ".join(keys) + " |")
+    print("|---" * (len(keys) + 2) + "|")
+    for variant, by_gain in result.items():
+        for g, m in by_gain.items():
+            cells = ["-" if m[k] is None else f"{m[k]:.3g}" for k in keys]
+            print(f"| {variant} | {g} | " + " | ".join(cells) + " |")
+    if args.json:
+        with atomic_write(args.json, force=args.force) as tmp:
+            tmp.write_text(json.dumps(result, indent=1), encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,81 @@
+"""The supervised ceiling (``benchmarks/ceiling.py``): its features and its classifier."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import math
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+import pytest
+
+from rimless.bench.synthetic import synthetic_recording
+from rimless.recording import MotorTrace
+
+_PATH = Path(__file__).resolve().parents[2] / "benchmarks" / "ceiling.py"
+
+
+@pytest.fixture(scope="module")
+def ceiling() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("rimless_benchmarks_ceiling", _PATH)
+    if spec is None or spec.loader is None:
+        pytest.fail(f"{_PATH} not found beside the source tree")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up while executing it
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_shifted_repeats_the_ends(ceiling: ModuleType) -> None:
+    got = ceiling._shifted(np.arange(5.0), [-1, 0, 2])
+    want = np.array([[0, 0, 2], [0, 1, 3], [1, 2, 4], [2, 3, 4], [3, 4, 4]], dtype=float)
+    np.testing.assert_array_equal(got, want)
+
+
+def test_truth_map_recovers_a_pattern_of_the_spoke_angle(ceiling: ModuleType) -> None:
+    spokes = 3
+    period = 2 * math.pi / spokes
+    position = np.linspace(0.0, 20 * period, 20_000, endpoint=False) + 5.0
+    truth = (np.mod(position, period) < 0.4 * period).astype(np.uint8)
+    bins, frac = ceiling.truth_map(position, truth, np.ones(truth.size, dtype=bool), spokes)
+    decided = frac[bins] > 0.5
+    edge = int(0.4 * ceiling.MAP_BINS)  # the one bin the pattern's edge falls in
+    np.testing.assert_array_equal(frac[:edge], 1.0)
+    np.testing.assert_array_equal(frac[edge + 1 :], 0.0)
+    assert np.mean(decided == truth.astype(bool)) > 0.995
+
+
+def test_scaled_current_does_not_see_gain_or_offset(ceiling: ModuleType) -> None:
+    rec = synthetic_recording(n_samples=2_000, seed=3)
+    trace = rec.motors["01"]
+    other = dataclasses.replace(
+        rec,
+        motors={
+            **rec.motors,
+            "01": MotorTrace(
+                current_a=0.1 * trace.current_a - 0.3,
+                position_rad=trace.position_rad,
+                velocity_rad_s=trace.velocity_rad_s,
+                enabled=trace.enabled,
+            ),
+        },
+    )
+    np.testing.assert_allclose(
+        ceiling.scaled_current(other, "01"), ceiling.scaled_current(rec, "01"), atol=1e-12
+    )
+
+
+def test_current_classifier_learns_a_visible_contact(ceiling: ModuleType) -> None:
+    # The synthetic current is the model's contact or free current plus white noise: a
+    # classifier taught on two recordings tells contact on a third almost everywhere.
+    runs = [
+        ceiling.prepare(f"s{seed}", synthetic_recording(n_samples=3_000, seed=seed), 3)
+        for seed in range(3)
+    ]
+    (contact,) = ceiling.fit_predict(runs[:2], runs[2:], "current", trees=50)
+    rec = runs[2].rec
+    acc = np.mean([np.mean(contact[m] == rec.ground_truth_contact[m]) for m in rec.motor_ids])
+    assert acc > 0.98
