@@ -16,7 +16,8 @@ on, pooled over the driving runs and wheels, at current gain 1 and 0.1):
     current ``sgn(w) I`` of the wheel scaled by its own hindsight percentiles (5th to 95th),
     from 120 samples before to 120 after the sample (31 lags around it, 12 far lags, moving
     mean, max, min over 31 and 101 samples), the wheel speed and its change, and the median of
-    the other wheels' scaled currents. It sees the future and has been taught on labels.
+    the other wheels' scaled currents. It sees the future (with ``--causal``: only samples up to
+    its own; the scaling is the whole run's either way) and has been taught on labels.
 ``map+current``
     the same classifier given the truth map of the held-out run as well (at the sample's bin
     and at 2, 4 and 8 bins either side).
@@ -31,6 +32,7 @@ It needs LightGBM, which rimless does not otherwise use: ``pip install -e '.[cei
 Run::
 
     python benchmarks/ceiling.py                  # whole suite: ~3 min simulation + ~6 min fits
+    python benchmarks/ceiling.py --causal         # the classifier sees no later sample
     python benchmarks/ceiling.py --runs 4 --json ceiling.json
 """
 
@@ -48,6 +50,7 @@ import numpy as np
 from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 
 from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, SUITE, Pooled
+from rimless.bench.report import json_ready
 from rimless.errors import RimlessError
 from rimless.io.atomic import atomic_write, check_writable
 from rimless.params import load_params
@@ -62,7 +65,8 @@ NEAR_LAGS = 15
 FAR_LAGS = (20, 30, 45, 60, 90, 120)
 """Further lags (samples), before and after."""
 WINDOWS = (31, 101)
-"""Moving mean, max and min over these many samples, centred."""
+"""Moving mean, max and min over these many samples, centred (``--causal``: ending at the
+sample)."""
 VARIANTS = ("map", "current", "map+current")
 TREES = 200
 """Boosting rounds (LightGBM, 31 leaves, learning rate 0.1)."""
@@ -99,9 +103,18 @@ def _shifted(x: np.ndarray, lags: Sequence[int]) -> np.ndarray:
 
 
 def wheel_features(
-    rec: Recording, motor_id: str, spoke_count: int, scaled: Mapping[str, np.ndarray]
+    rec: Recording,
+    motor_id: str,
+    spoke_count: int,
+    scaled: Mapping[str, np.ndarray],
+    *,
+    causal: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Current features and truth-map features of one wheel, one row per sample."""
+    """Current features and truth-map features of one wheel, one row per sample.
+
+    ``causal``: the current features hold no later sample (lags <= 0, trailing windows, a
+    backward difference of the speed); the scaling and the truth map are the whole run's.
+    """
     x = scaled[motor_id]
     trace = rec.motors[motor_id]
     obs = rec.observable(motor_id)
@@ -110,10 +123,18 @@ def wheel_features(
     others = [scaled[m] for m in rec.motor_ids if m != motor_id]
     peers = np.median(np.stack(others), axis=0) if others else np.zeros_like(x)
     lags = [*range(-NEAR_LAGS, NEAR_LAGS + 1), *FAR_LAGS, *(-v for v in FAR_LAGS)]
+    if causal:
+        lags = [v for v in lags if v <= 0]
     moving = []
     for w in WINDOWS:
-        moving += [uniform_filter1d(x, w), maximum_filter1d(x, w), minimum_filter1d(x, w)]
-    current = np.column_stack([_shifted(x, lags), *moving, speed, np.gradient(speed), peers])
+        o = (w - 1) // 2 if causal else 0  # the window ends at the sample, or is centred on it
+        moving += [
+            uniform_filter1d(x, w, origin=o),
+            maximum_filter1d(x, w, origin=o),
+            minimum_filter1d(x, w, origin=o),
+        ]
+    change = np.diff(speed, prepend=speed[:1]) if causal else np.gradient(speed)
+    current = np.column_stack([_shifted(x, lags), *moving, speed, change, peers])
     truth = np.asarray(rec.ground_truth_contact[motor_id]).astype(bool)
     bins, frac = truth_map(trace.position_rad, truth, obs, spoke_count)
     phase = np.column_stack([frac[(bins + v) % MAP_BINS] for v in (0, *MAP_NEIGHBOURS)])
@@ -130,16 +151,18 @@ class Prepared:
     phase: dict[str, np.ndarray]
 
 
-def prepare(name: str, rec: Recording, spoke_count: int) -> Prepared:
-    """The features of every wheel of ``rec`` (run ``name``)."""
+def prepare(name: str, rec: Recording, spoke_count: int, *, causal: bool = False) -> Prepared:
+    """The features of every wheel of ``rec`` (run ``name``; ``causal``: :func:`wheel_features`)."""
     scaled = {m: scaled_current(rec, m) for m in rec.motor_ids}
-    feats = {m: wheel_features(rec, m, spoke_count, scaled) for m in rec.motor_ids}
+    feats = {m: wheel_features(rec, m, spoke_count, scaled, causal=causal) for m in rec.motor_ids}
     return Prepared(
         name, rec, {m: f[0] for m, f in feats.items()}, {m: f[1] for m, f in feats.items()}
     )
 
 
-def _simulate(runs: int | None, progress: Callable[[str], None]) -> list[tuple[str, Prepared]]:
+def _simulate(
+    runs: int | None, causal: bool, progress: Callable[[str], None]
+) -> list[tuple[str, Prepared]]:
     from rimless.sim import suite
 
     base = load_params()
@@ -150,7 +173,7 @@ def _simulate(runs: int | None, progress: Callable[[str], None]) -> list[tuple[s
         for gain in CURRENT_GAINS:
             progress(f"simulating {i + 1}/{len(specs)} {spec.name} at gain {gain:g}")
             rec = dataclasses.replace(spec, current_gain=gain).run(params=base)
-            out.append((f"{gain:g}", prepare(spec.name, rec, spokes)))
+            out.append((f"{gain:g}", prepare(spec.name, rec, spokes, causal=causal)))
     return out
 
 
@@ -196,10 +219,14 @@ def fit_predict(
 
 
 def measure(
-    *, runs: int | None = None, progress: Callable[[str], None] = lambda s: None
+    *,
+    runs: int | None = None,
+    causal: bool = False,
+    progress: Callable[[str], None] = lambda s: None,
 ) -> dict[str, dict[str, dict[str, Any]]]:
-    """Pooled metrics per variant and gain (module docstring)."""
-    sims = _simulate(runs, progress)
+    """Pooled metrics per variant and gain (module docstring; ``causal``:
+    :func:`wheel_features`)."""
+    sims = _simulate(runs, causal, progress)
     names = sorted({run.name for _, run in sims})
     pools = {v: {f"{g:g}": Pooled() for g in CURRENT_GAINS} for v in VARIANTS}
     for run_name in names:
@@ -219,6 +246,9 @@ def measure(
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=None, help="first N driving runs only")
+    ap.add_argument(
+        "--causal", action="store_true", help="the classifier sees no later current sample"
+    )
     ap.add_argument("--json", default=None, help="also write the figures to this file")
     ap.add_argument("--force", action="store_true", help="overwrite an existing --json file")
     args = ap.parse_args(argv)
@@ -233,7 +263,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         except RimlessError as exc:
             print(f"ceiling.py: {exc}", file=sys.stderr)
             return 2
-    result = measure(runs=args.runs, progress=lambda s: print(s, file=sys.stderr, flush=True))
+    result = measure(
+        runs=args.runs, causal=args.causal, progress=lambda s: print(s, file=sys.stderr, flush=True)
+    )
     keys = ("accuracy", "f1", "touchdown_recall", "false_touchdown_rate")
     keys += ("latency_ms_median", "latency_ms_p95")
     print("| ceiling | gain | " + " | ".join(keys) + " |")
@@ -244,7 +276,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"| {variant} | {g} | " + " | ".join(cells) + " |")
     if args.json:
         with atomic_write(args.json, force=args.force) as tmp:
-            tmp.write_text(json.dumps(result, indent=1), encoding="utf-8")
+            tmp.write_text(json.dumps(json_ready(result), indent=1) + "\n", encoding="utf-8")
     return 0
 
 

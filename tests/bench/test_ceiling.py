@@ -79,3 +79,16 @@ def test_current_classifier_learns_a_visible_contact(ceiling: ModuleType) -> Non
     rec = runs[2].rec
     acc = np.mean([np.mean(contact[m] == rec.ground_truth_contact[m]) for m in rec.motor_ids])
     assert acc > 0.98
+
+
+def test_causal_features_hold_no_later_sample(ceiling: ModuleType) -> None:
+    rec = synthetic_recording(n_samples=1_000, seed=4)
+    scaled = {m: ceiling.scaled_current(rec, m) for m in rec.motor_ids}
+    changed = {m: x.copy() for m, x in scaled.items()}
+    for x in changed.values():
+        x[600:] += 5.0
+    for causal, same in ((True, True), (False, False)):
+        before, _ = ceiling.wheel_features(rec, "01", 3, scaled, causal=causal)
+        after, _ = ceiling.wheel_features(rec, "01", 3, changed, causal=causal)
+        assert np.array_equal(before[:600], after[:600]) is same
+        assert not np.array_equal(before[600:], after[600:])
