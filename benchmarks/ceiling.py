@@ -22,6 +22,11 @@ on, pooled over the driving runs and wheels, at current gain 1 and 0.1):
     the same classifier given the truth map of the held-out run as well (at the sample's bin
     and at 2, 4 and 8 bins either side).
 
+``--speed`` adds ``speed``, ``current+speed`` and ``map+current+speed``: the classifier given
+the wheel's speed error (:func:`speed_deviation`: against the velocity command where the
+recording has one, as the simulator's do, else against the speed's own moving mean; the same
+lags and windows as the current), which a sensor's current gain does not touch.
+
 ``map+current`` is a ceiling for detectors that use the wheel's current and angle: it knows
 where in the spoke period this very run touches down, sees 1.2 s ahead, and learnt from labels
 what the current looks like around a contact. Where it stays below a target, the recordings do
@@ -31,8 +36,9 @@ the load, for instance, leaves the motor current unchanged).
 It needs LightGBM, which rimless does not otherwise use: ``pip install -e '.[ceiling]'``.
 Run::
 
-    python benchmarks/ceiling.py                  # whole suite: ~3 min simulation + ~6 min fits
+    python benchmarks/ceiling.py                  # whole suite: about 4 minutes on 2 cores
     python benchmarks/ceiling.py --causal         # the classifier sees no later sample
+    python benchmarks/ceiling.py --causal --speed # and classifiers given the speed as well
     python benchmarks/ceiling.py --runs 4 --json ceiling.json
 """
 
@@ -68,6 +74,11 @@ WINDOWS = (31, 101)
 """Moving mean, max and min over these many samples, centred (``--causal``: ending at the
 sample)."""
 VARIANTS = ("map", "current", "map+current")
+SPEED_VARIANTS = ("speed", "current+speed", "map+current+speed")
+"""The variants ``--speed`` adds: the classifier given the speed deviation as well."""
+SPEED_WINDOW = 63
+"""Samples of the moving mean the speed error is taken against where a recording has no
+velocity command (about a spoke period of a three-spoke wheel at 3 rad/s)."""
 TREES = 200
 """Boosting rounds (LightGBM, 31 leaves, learning rate 0.1)."""
 
@@ -102,6 +113,41 @@ def _shifted(x: np.ndarray, lags: Sequence[int]) -> np.ndarray:
     return np.stack([xp[pad + v : pad + v + x.size] for v in lags], axis=1)
 
 
+def speed_deviation(rec: Recording, motor_id: str, *, causal: bool = False) -> np.ndarray:
+    """``sgn(w) (w - w_ref)`` of one wheel over its median speed.
+
+    ``w_ref`` is the velocity command where the recording has one (``velocity_command``), else
+    the mean speed over ``SPEED_WINDOW`` samples, centred (``causal``: ending at the sample).
+    """
+    trace = rec.motors[motor_id]
+    w = np.asarray(trace.velocity_rad_s, dtype=np.float64)
+    obs = rec.observable(motor_id)
+    if trace.velocity_command_rad_s is not None:
+        reference = np.asarray(trace.velocity_command_rad_s, dtype=np.float64)
+    else:
+        o = (SPEED_WINDOW - 1) // 2 if causal else 0
+        reference = uniform_filter1d(w, SPEED_WINDOW, origin=o)
+    scale = float(np.median(np.abs(w[obs]))) if obs.any() else 1.0
+    return np.sign(w) * (w - reference) / max(scale, 1e-12)
+
+
+def _signal_columns(x: np.ndarray, *, causal: bool) -> list[np.ndarray]:
+    """Lags of ``x`` and its moving mean, max and min (:data:`NEAR_LAGS`, :data:`FAR_LAGS`,
+    :data:`WINDOWS`; ``causal``: none after the sample)."""
+    lags = [*range(-NEAR_LAGS, NEAR_LAGS + 1), *FAR_LAGS, *(-v for v in FAR_LAGS)]
+    if causal:
+        lags = [v for v in lags if v <= 0]
+    columns = [_shifted(x, lags)]
+    for w in WINDOWS:
+        o = (w - 1) // 2 if causal else 0  # the window ends at the sample, or is centred on it
+        columns += [
+            uniform_filter1d(x, w, origin=o),
+            maximum_filter1d(x, w, origin=o),
+            minimum_filter1d(x, w, origin=o),
+        ]
+    return columns
+
+
 def wheel_features(
     rec: Recording,
     motor_id: str,
@@ -109,11 +155,12 @@ def wheel_features(
     scaled: Mapping[str, np.ndarray],
     *,
     causal: bool = False,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Current features and truth-map features of one wheel, one row per sample.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Current, speed and truth-map features of one wheel, one row per sample.
 
-    ``causal``: the current features hold no later sample (lags <= 0, trailing windows, a
-    backward difference of the speed); the scaling and the truth map are the whole run's.
+    ``causal``: the current and speed features hold no later sample (lags <= 0, trailing
+    windows, a backward difference of the speed); the scaling and the truth map are the whole
+    run's.
     """
     x = scaled[motor_id]
     trace = rec.motors[motor_id]
@@ -122,23 +169,14 @@ def wheel_features(
     speed = speed / max(float(np.median(speed[obs])) if obs.any() else 1.0, 1e-12)
     others = [scaled[m] for m in rec.motor_ids if m != motor_id]
     peers = np.median(np.stack(others), axis=0) if others else np.zeros_like(x)
-    lags = [*range(-NEAR_LAGS, NEAR_LAGS + 1), *FAR_LAGS, *(-v for v in FAR_LAGS)]
-    if causal:
-        lags = [v for v in lags if v <= 0]
-    moving = []
-    for w in WINDOWS:
-        o = (w - 1) // 2 if causal else 0  # the window ends at the sample, or is centred on it
-        moving += [
-            uniform_filter1d(x, w, origin=o),
-            maximum_filter1d(x, w, origin=o),
-            minimum_filter1d(x, w, origin=o),
-        ]
     change = np.diff(speed, prepend=speed[:1]) if causal else np.gradient(speed)
-    current = np.column_stack([_shifted(x, lags), *moving, speed, change, peers])
+    current = np.column_stack([*_signal_columns(x, causal=causal), speed, change, peers])
+    deviation = speed_deviation(rec, motor_id, causal=causal)
+    speed_columns = np.column_stack(_signal_columns(deviation, causal=causal))
     truth = np.asarray(rec.ground_truth_contact[motor_id]).astype(bool)
     bins, frac = truth_map(trace.position_rad, truth, obs, spoke_count)
     phase = np.column_stack([frac[(bins + v) % MAP_BINS] for v in (0, *MAP_NEIGHBOURS)])
-    return current, phase
+    return current, speed_columns, phase
 
 
 @dataclasses.dataclass(slots=True)
@@ -148,6 +186,7 @@ class Prepared:
     name: str
     rec: Recording
     current: dict[str, np.ndarray]
+    speed: dict[str, np.ndarray]
     phase: dict[str, np.ndarray]
 
 
@@ -155,9 +194,7 @@ def prepare(name: str, rec: Recording, spoke_count: int, *, causal: bool = False
     """The features of every wheel of ``rec`` (run ``name``; ``causal``: :func:`wheel_features`)."""
     scaled = {m: scaled_current(rec, m) for m in rec.motor_ids}
     feats = {m: wheel_features(rec, m, spoke_count, scaled, causal=causal) for m in rec.motor_ids}
-    return Prepared(
-        name, rec, {m: f[0] for m, f in feats.items()}, {m: f[1] for m, f in feats.items()}
-    )
+    return Prepared(name, rec, *({m: f[i] for m, f in feats.items()} for i in range(3)))
 
 
 def _simulate(
@@ -178,9 +215,10 @@ def _simulate(
 
 
 def _columns(run: Prepared, motor_id: str, variant: str) -> np.ndarray:
-    if variant == "current":
-        return run.current[motor_id]
-    return np.column_stack([run.current[motor_id], run.phase[motor_id]])
+    """The classifier's columns for ``variant``: its parts ("current", "speed", "map") joined
+    by "+"."""
+    parts = {"current": run.current, "speed": run.speed, "map": run.phase}
+    return np.column_stack([parts[p][motor_id] for p in variant.split("+")])
 
 
 def fit_predict(
@@ -222,20 +260,22 @@ def measure(
     *,
     runs: int | None = None,
     causal: bool = False,
+    speed: bool = False,
     progress: Callable[[str], None] = lambda s: None,
 ) -> dict[str, dict[str, dict[str, Any]]]:
     """Pooled metrics per variant and gain (module docstring; ``causal``:
-    :func:`wheel_features`)."""
+    :func:`wheel_features`; ``speed``: :data:`SPEED_VARIANTS` as well)."""
     sims = _simulate(runs, causal, progress)
     names = sorted({run.name for _, run in sims})
-    pools = {v: {f"{g:g}": Pooled() for g in CURRENT_GAINS} for v in VARIANTS}
+    variants = VARIANTS + (SPEED_VARIANTS if speed else ())
+    pools = {v: {f"{g:g}": Pooled() for g in CURRENT_GAINS} for v in variants}
     for run_name in names:
         test = [(g, r) for g, r in sims if r.name == run_name]
         train = [r for _, r in sims if r.name != run_name]
         for g, r in test:
             contact = {m: (r.phase[m][:, 0] > 0.5).astype(np.uint8) for m in r.rec.motor_ids}
             pools["map"][g].add(r.name, r.rec, contact, contact)
-        for variant in ("current", "map+current"):
+        for variant in (v for v in variants if v != "map"):  # "map" needs no fit
             progress(f"fitting {variant} without {run_name}")
             predicted = fit_predict(train, [r for _, r in test], variant)
             for (g, r), contact in zip(test, predicted, strict=True):
@@ -248,6 +288,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--runs", type=int, default=None, help="first N driving runs only")
     ap.add_argument(
         "--causal", action="store_true", help="the classifier sees no later current sample"
+    )
+    ap.add_argument(
+        "--speed", action="store_true", help="also classifiers given the wheel's speed deviation"
     )
     ap.add_argument("--json", default=None, help="also write the figures to this file")
     ap.add_argument("--force", action="store_true", help="overwrite an existing --json file")
@@ -264,7 +307,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"ceiling.py: {exc}", file=sys.stderr)
             return 2
     result = measure(
-        runs=args.runs, causal=args.causal, progress=lambda s: print(s, file=sys.stderr, flush=True)
+        runs=args.runs,
+        causal=args.causal,
+        speed=args.speed,
+        progress=lambda s: print(s, file=sys.stderr, flush=True),
     )
     keys = ("accuracy", "f1", "touchdown_recall", "false_touchdown_rate")
     keys += ("latency_ms_median", "latency_ms_p95")

@@ -88,7 +88,37 @@ def test_causal_features_hold_no_later_sample(ceiling: ModuleType) -> None:
     for x in changed.values():
         x[600:] += 5.0
     for causal, same in ((True, True), (False, False)):
-        before, _ = ceiling.wheel_features(rec, "01", 3, scaled, causal=causal)
-        after, _ = ceiling.wheel_features(rec, "01", 3, changed, causal=causal)
+        before, _, _ = ceiling.wheel_features(rec, "01", 3, scaled, causal=causal)
+        after, _, _ = ceiling.wheel_features(rec, "01", 3, changed, causal=causal)
         assert np.array_equal(before[:600], after[:600]) is same
         assert not np.array_equal(before[600:], after[600:])
+
+
+def test_speed_deviation_of_a_step(ceiling: ModuleType) -> None:
+    rec = synthetic_recording(n_samples=1_000, seed=5)
+    trace = rec.motors["01"]
+    velocity = np.where(np.arange(1_000) < 600, 2.0, 2.2)
+    stepped = dataclasses.replace(
+        rec,
+        motors={**rec.motors, "01": dataclasses.replace(trace, velocity_rad_s=velocity)},
+    )
+    assert trace.velocity_command_rad_s is None  # so the reference is the moving mean
+    half = (ceiling.SPEED_WINDOW - 1) // 2
+    causal = ceiling.speed_deviation(stepped, "01", causal=True)
+    centred = ceiling.speed_deviation(stepped, "01")
+    np.testing.assert_array_equal(causal[:600], 0.0)  # nothing before the step
+    assert causal[600] > 0.0
+    np.testing.assert_array_equal(centred[: 600 - half - 1], 0.0)
+    assert centred[600 - half] < 0.0  # the centred mean sees the step coming
+
+
+def test_speed_deviation_against_the_command(ceiling: ModuleType) -> None:
+    rec = synthetic_recording(n_samples=500, seed=6)
+    trace = rec.motors["01"]
+    command = trace.velocity_rad_s - 0.1 * np.sign(trace.velocity_rad_s)
+    commanded = dataclasses.replace(
+        rec,
+        motors={**rec.motors, "01": dataclasses.replace(trace, velocity_command_rad_s=command)},
+    )
+    scale = np.median(np.abs(trace.velocity_rad_s))
+    np.testing.assert_allclose(ceiling.speed_deviation(commanded, "01"), 0.1 / scale)
