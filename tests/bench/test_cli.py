@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from rimless.bench import quality, run_bench, scaling, throughput
+from rimless.bench import SECTIONS, quality, run_bench, scaling, throughput
 from rimless.cli.main import main
 
 
@@ -95,3 +95,13 @@ def test_quick_scaling_onboard_simulator_sections() -> None:
         "simulator.real_time_factor",
     }
     assert all(s in {"pass", "FAIL"} for s in statuses.values())
+
+
+def test_only_help_names_every_section(capsys: pytest.CaptureFixture[str]) -> None:
+    # the help is a literal (building the parser must not import the benchmarks); it must not
+    # fall behind the sections there are
+    with pytest.raises(SystemExit):
+        main(["bench", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for name in SECTIONS:
+        assert name in text, name

@@ -30,8 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--only",
         action="append",
         metavar="SECTION",
-        help="run only this section (quality, generalization, throughput, scaling, onboard, "
-        "simulator); repeatable",
+        help="run only this section (quality, generalization, robustness, throughput, scaling, "
+        "onboard, simulator); repeatable",
     )
 
 
