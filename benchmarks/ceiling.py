@@ -55,11 +55,10 @@ from typing import Any
 import numpy as np
 from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 
-from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, SUITE, Pooled
+from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, SUITE, Pooled, simulate_runs
 from rimless.bench.report import json_ready
 from rimless.errors import RimlessError
 from rimless.io.atomic import atomic_write, check_writable
-from rimless.params import load_params
 from rimless.recording import Recording
 
 MAP_BINS = 96
@@ -202,16 +201,13 @@ def _simulate(
 ) -> list[tuple[str, Prepared]]:
     from rimless.sim import suite
 
-    base = load_params()
     specs = [s for s in suite(SUITE) if s.case in DRIVING_CASES][:runs]
-    out = []
-    for i, spec in enumerate(specs):
-        spokes = spec.params(base).geometry.spoke_count
-        for gain in CURRENT_GAINS:
-            progress(f"simulating {i + 1}/{len(specs)} {spec.name} at gain {gain:g}")
-            rec = dataclasses.replace(spec, current_gain=gain).run(params=base)
-            out.append((f"{gain:g}", prepare(spec.name, rec, spokes, causal=causal)))
-    return out
+    return [
+        (f"{gain:g}", prepare(spec.name, rec, params.geometry.spoke_count, causal=causal))
+        for _, spec, params, gain, rec in simulate_runs(
+            specs, CURRENT_GAINS, progress=progress, label="ceiling"
+        )
+    ]
 
 
 def _columns(run: Prepared, motor_id: str, variant: str) -> np.ndarray:
@@ -295,6 +291,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--json", default=None, help="also write the figures to this file")
     ap.add_argument("--force", action="store_true", help="overwrite an existing --json file")
     args = ap.parse_args(argv)
+    if args.runs is not None and args.runs < 2:
+        ap.error("--runs must be at least 2 (each run is scored by a model fitted on the others)")
     try:
         import lightgbm  # noqa: F401
     except ImportError:

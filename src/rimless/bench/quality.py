@@ -19,8 +19,8 @@ the figures above carry over to recordings nothing was developed on.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Mapping
-from typing import TYPE_CHECKING, Any, TypeAlias
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, TypeAlias, TypeVar
 
 import numpy as np
 
@@ -32,6 +32,7 @@ from rimless.params import load_params
 from rimless.recording import Recording
 
 if TYPE_CHECKING:
+    from rimless.params import Params
     from rimless.sim import SimSpec
 
 __all__ = [
@@ -44,6 +45,7 @@ __all__ = [
     "SUITE",
     "measure_generalization",
     "measure_quality",
+    "simulate_runs",
 ]
 
 SUITE = "benchmark"
@@ -154,6 +156,33 @@ def _probability(pairs: list[_Run]) -> dict[str, Any]:
     return scores.to_dict()
 
 
+_Gain = TypeVar("_Gain", float, float | None)
+
+
+def simulate_runs(
+    specs: Sequence[SimSpec],
+    gains: Sequence[_Gain],
+    *,
+    progress: Callable[[str], None],
+    label: str,
+) -> Iterator[tuple[int, SimSpec, Params, _Gain, Recording]]:
+    """Simulate every spec at every current gain (None: the spec's own), in that order.
+
+    Yields the spec's index, the spec, its rover parameters (:meth:`SimSpec.params` of the
+    embedded set: some runs have five spokes) and the gain with each recording, and reports
+    ``"<label>: <i>/<n> <run> at <gain>"`` on ``progress`` before simulating it. The benchmark
+    sections (and ``benchmarks/ceiling.py``) all take their runs from here.
+    """
+    base = load_params()
+    for i, spec in enumerate(specs):
+        params = spec.params(base)
+        for gain in gains:
+            at = "its own gain" if gain is None else f"gain {gain:g}"
+            progress(f"{label}: {i + 1}/{len(specs)} {spec.name} at {at}")
+            run = spec if gain is None else dataclasses.replace(spec, current_gain=gain)
+            yield i, spec, params, gain, run.run(params=base)
+
+
 def _run_suite(
     name: str,
     gains: tuple[float | None, ...],
@@ -175,22 +204,16 @@ def _run_suite(
             dataclasses.replace(s, duration_s=min(s.duration_s, QUICK_DURATION_S))
             for s in specs[:quick_runs]
         ]
-    base = load_params()
     names = detector_names()
     keys = [_OWN if g is None else f"{g:g}" for g in gains]
     results: dict[str, dict[str, list[_Run]]] = {k: {n: [] for n in names} for k in keys}
-    for i, spec in enumerate(specs):
-        params = spec.params(base)
-        for gain, key in zip(gains, keys, strict=True):
-            label = "its own gain" if gain is None else f"gain {gain:g}"
-            progress(f"{name}: {i + 1}/{len(specs)} {spec.name} at {label}")
-            run = spec if gain is None else dataclasses.replace(spec, current_gain=gain)
-            rec = run.run(params=base)
-            for method in METHODS:
-                for online in (False, True):
-                    res = detect(rec, method=method, online=online, params=params)
-                    det = f"{method}/{'online' if online else 'offline'}"
-                    results[key][det].append((spec.name, rec, res.contact, res.probability))
+    for _, spec, params, gain, rec in simulate_runs(specs, gains, progress=progress, label=name):
+        key = _OWN if gain is None else f"{gain:g}"
+        for method in METHODS:
+            for online in (False, True):
+                res = detect(rec, method=method, online=online, params=params)
+                det = f"{method}/{'online' if online else 'offline'}"
+                results[key][det].append((spec.name, rec, res.contact, res.probability))
     detectors: dict[str, Any] = {}
     for det in names:
         by_gain = {k: _score(results[k][det]) for k in keys}

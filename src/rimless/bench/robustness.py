@@ -28,7 +28,6 @@ from scipy.signal import lfilter, lfilter_zi
 from rimless.bench import quality
 from rimless.bench.report import Section
 from rimless.detect import detect
-from rimless.params import load_params
 from rimless.recording import MotorTrace, Recording
 
 __all__ = [
@@ -254,18 +253,14 @@ def measure_robustness(*, quick: bool, progress: Callable[[str], None]) -> Secti
             dataclasses.replace(s, duration_s=min(s.duration_s, quality.QUICK_DURATION_S))
             for s in specs[:QUICK_RUNS]
         ]
-    base = load_params()
     gains = quality.CURRENT_GAINS
     pools = {p.name: {f"{g:g}": quality.Pooled() for g in gains} for p in PERTURBATIONS}
-    for i, spec in enumerate(specs):
-        params = spec.params(base)
-        for gain in gains:
-            progress(f"robustness: {i + 1}/{len(specs)} {spec.name} at gain {gain:g}")
-            rec = dataclasses.replace(spec, current_gain=gain).run(params=base)
-            for j, pert in enumerate(PERTURBATIONS):
-                changed = pert.apply(rec, gain, 1000 * i + j)
-                res = detect(changed, method="ours", online=True, params=params)
-                pools[pert.name][f"{gain:g}"].add(spec.name, changed, res.contact, res.probability)
+    runs = quality.simulate_runs(specs, gains, progress=progress, label="robustness")
+    for i, spec, params, gain, rec in runs:
+        for j, pert in enumerate(PERTURBATIONS):
+            changed = pert.apply(rec, gain, 1000 * i + j)
+            res = detect(changed, method="ours", online=True, params=params)
+            pools[pert.name][f"{gain:g}"].add(spec.name, changed, res.contact, res.probability)
     by_perturbation: dict[str, Any] = {}
     for pert in PERTURBATIONS:
         by_gain = {gain_key: pool.metrics() for gain_key, pool in pools[pert.name].items()}
