@@ -448,3 +448,44 @@ def test_classify_template_negative_end_then_the_air_level() -> None:
     shallow = np.concatenate([np.full(20, 1.0), np.full(25, -0.02), np.zeros(51)])
     lab = classify_template(shallow, th, crossing_scale_bins=1.0, dip_scale_bins=1.0)
     np.testing.assert_array_equal(lab[21:], 0)
+
+
+def test_phase_map_is_not_used_off_the_pace_it_was_learnt_at() -> None:
+    # learnt at one bin per sample; braking to a third of that (or speeding up to three times)
+    # the map is not used, at the learnt pace again it is
+    pos, _, cur = _gait(6, BINS, noise=0.02, seed=12)
+    pm = PhaseMap(1, N, crossing_margin=3.0)
+    _run(pm, pos, cur, sigma=0.02)
+    assert pm.usable(0)
+    bin_rad = PERIOD / BINS
+    p = float(pos[-1])
+    for factor, used in ((1.0 / 3.0, False), (3.0, False), (1.0, True), (0.75, True)):
+        p += factor * bin_rad
+        frac = (p % PERIOD) / PERIOD
+        stance = 0.15 <= frac < 0.65
+        _step(pm, p, factor * bin_rad, 1.0, 0.2 + (1.0 - 3.2 * (frac - 0.15) if stance else 0.0))
+        assert pm.usable(0) == used, factor
+
+
+def test_ours_standing_wheel_is_not_lifted_off_as_its_holding_current_settles() -> None:
+    from rimless.detect import OursCore, StreamInput
+    from rimless.params import load_params
+
+    # a gait, stopped in the stance's negative end (the body falling forward, the current below
+    # the air level); standing, the holding current settles back into the band from below: a
+    # liftoff from below while turning, but a standing wheel keeps its state
+    pos, z, cur = _gait(6, BINS, noise=0.01, seed=13)
+    frac = np.mod(pos, PERIOD) / PERIOD
+    k_stop = int(np.flatnonzero((z == 1) & (frac > 0.55))[-1])
+    pos, cur = pos[: k_stop + 1], cur[: k_stop + 1]
+    hold = 60
+    settle = np.linspace(cur[-1], 0.2, hold)
+    pos_all = np.concatenate([pos, np.full(hold, pos[-1])])
+    cur_all = np.concatenate([cur, settle])
+    vel = np.concatenate([np.full(pos.size, PERIOD / BINS / DT), np.zeros(hold)])
+    block = StreamInput(
+        cur_all[:, None], pos_all[:, None], vel[:, None], np.ones((pos_all.size, 1), bool)
+    )
+    out = OursCore(load_params(None), ["01"], delta_s=DT).process(block).contact[:, 0]
+    assert out[pos.size - 1] == 1  # in contact when it stops
+    np.testing.assert_array_equal(out[pos.size :], 1)

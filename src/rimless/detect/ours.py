@@ -9,13 +9,20 @@ positive level; a liftoff is an upward step from a negative level back to ~0; th
 transfer of a synchronous gait is an upward step from negative to positive; and the only place
 where a wheel in contact has ``y ~ 0`` is the downward zero crossing with the foot upright.
 
+Before anything else the motor's ripple at its rotation frequency (thesis appendix A: about
+45 mA, as large as the gravity current at the 0.1x current scale) is fitted online against the
+rotor angle, ``gear_ratio x`` the encoder angle, and removed while the fit is significant
+(:class:`rimless.signal.RippleCanceller`); every current below is the current without it.
+
 The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
 
 - zones: ``y > th`` above, ``y < -th`` below, else the band;
 - free -> contact when ``y`` is above (touchdown), or below for ``NEGATIVE_SAMPLES`` samples in
   a row while the wheel turns (a load that drives the wheel, e.g. downhill or at start-up; at a
   standstill a free wheel's current falls from the air level to the sensor's offset);
-- contact -> free when ``y`` enters the band from below and is still in it on the next sample
+- contact -> free, only while the wheel turns (a standing wheel's holding current settles
+  into the band as the speed loop's integrator unwinds), when ``y`` enters the band from below
+  and is still in it on the next sample
   (liftoff; a spoke transfer passes through the band within a sample and goes on above: the
   wheel stays in contact), or stays in the band, entered from
   above, for longer than ``CROSSING_MARGIN`` (``PRIOR_AIR_MARGIN`` where the gait-phase
@@ -105,6 +112,7 @@ from rimless.detect.phasemap import PhaseMap
 from rimless.detect.probability import LAYER_ERROR, contact_probability
 from rimless.detect.stream import StreamInput, StreamOutput
 from rimless.params import Params
+from rimless.signal.ripple import RippleCanceller
 
 __all__ = [
     "AMPLITUDE_QUANTILE",
@@ -233,6 +241,8 @@ class OursCore:
         self._mv_value = np.zeros((m, _WARM_MAX))
         self._mv_count = [0] * m
         self._structure = [0.0] * m
+        # the motor's ripple at its rotation frequency, removed before anything else
+        self._ripple = RippleCanceller(m, gear_ratio=params.drive.gear_ratio)
 
     def _end_warmup(self, done: np.ndarray) -> None:
         rows = np.asarray(self._warm_buf)
@@ -437,7 +447,9 @@ class OursCore:
         filt = np.empty((rows, m))
         free = np.empty((rows, m))
         cont = np.empty((rows, m))
-        cur_all = block.current_a.tolist()
+        cur_all = self._ripple.process(
+            block.current_a, block.position_rad, block.enabled
+        ).current_a.tolist()
         pos_all = block.position_rad.tolist()
         vel_all = block.velocity_rad_s.tolist()
         en_all = block.enabled.tolist()
@@ -543,12 +555,12 @@ class OursCore:
                 # (a liftoff from below only on the second sample in the band: a spoke
                 # transfer passes through the band within one sample and goes on above)
                 lift_below = from_below and self.fb_prev[i]
-                lift = z == 1 and in_band and (lift_below or band_rad > timeout)
                 # free -> contact
                 # (below the band counts only while the wheel turns: at a standstill a free
                 # wheel needs neither friction nor inertia torque, and its current falls from
                 # the air level, learnt while moving, to the sensor's offset)
                 turning = abs(v) >= _DIRECTION_DEADBAND_RAD_S
+                lift = z == 1 and in_band and turning and (lift_below or band_rad > timeout)
                 neg = self.neg_count[i] + 1.0 if zone < 0.0 and turning else 0.0
                 touch = z == 0 and (zone > 0.0 or neg >= NEGATIVE_SAMPLES)
                 z_new = 0 if lift else (1 if touch else z)

@@ -31,6 +31,10 @@ sample run contradicts it (a wheel lifted off the ground, an unexpected obstacle
 terrain, a reversal) the test alarms and the map is not used until it has again predicted the
 current for ``RELEARN_SPOKES`` spoke periods turned.
 
+The map is a prior for a steady gait: it is not used while the wheel turns more than
+``PACE_FACTOR`` times faster or slower than the template was learnt at (braking to a stop,
+speeding up), where the angles of touchdown and liftoff move.
+
 Forgetting is per spoke period turned, not per second: speed does not matter, and a wheel that
 does not turn changes nothing (it is neither tested nor learnt). Reversing walks the same bins
 in the other order, and ``x`` has another shape: each wheel keeps one template per direction of
@@ -64,6 +68,7 @@ __all__ = [
     "NEGATIVE_END_DEPTH",
     "NEGATIVE_END_DESCENT",
     "OFFSET_SPOKES",
+    "PACE_FACTOR",
     "PEER_FLAT_FRACTION",
     "RAMP_DESCENT",
     "REFRESH_PER_SPOKE",
@@ -125,6 +130,13 @@ PEER_FLAT_FRACTION = 0.125
 """A stretch of the template at the other wheels' air level (:func:`flat_level_near`) is the
 air if it spans more than this fraction of the spoke period (half of ``LOW_FLAT_FRACTION``: it
 need not be the template's bottom, but it must be at a level known from elsewhere)."""
+PACE_FACTOR = 2.0
+"""The map is published only while the angle the wheel turns per sample is within this factor of
+the one its template was learnt at (the mean over the template's memory, weighted by the angle
+turned as the bins are): the gait-phase prior is that of a steady gait, and while the rover
+brakes to a stop or speeds up the angles of touchdown and liftoff move (generalization suite,
+rough ground with a stop, gen20: a stance's braking load published air at the learnt angle of
+liftoff just before the stop, and a standstill keeps the state, 0.716 -> 0.867)."""
 RELEARN_SPOKES = 1.0
 """After an alarm the map is used again once it has fitted for this many spoke periods."""
 NEGATIVE_END_DESCENT = 0.25
@@ -508,6 +520,10 @@ class PhaseMap:
         self._started = [False] * motors
         self._bin_prev = [0] * motors
         self._sweep = [0.0] * motors  # bins swept per sample, forgotten per spoke period turned
+        # the angle per sample the template was learnt at (per slot, its memory) and the last
+        self._pace = [0.0] * (2 * motors)
+        self._pace_w = [0.0] * (2 * motors)
+        self._step_rad = [0.0] * motors
 
     def bin_of(self, position_rad: np.ndarray) -> np.ndarray:
         """Bin index of each wheel's encoder angle."""
@@ -588,7 +604,12 @@ class PhaseMap:
 
     def usable(self, i: int) -> bool:
         """Whether wheel ``i``'s map is reliable and decisive at its angle of the last step."""
-        return self._decisive[i][self._bin_prev[i]] and self._reliable(i)
+        return (
+            self._decisive[i][self._bin_prev[i]]
+            and self._reliable(i)
+            and self._pace[self._slot[i]] <= PACE_FACTOR * self._step_rad[i]
+            and self._step_rad[i] <= PACE_FACTOR * self._pace[self._slot[i]]
+        )
 
     def says_air(self, i: int) -> bool:
         """Whether wheel ``i``'s template, once known, labels its angle of the last step air,
@@ -643,6 +664,7 @@ class PhaseMap:
                 self._started[i] = True
                 self._bin_prev[i] = b_cur
             d = float(dphi_rad[i])
+            self._step_rad[i] = max(d, 0.0)
             if d <= 0.0:  # not turning: nothing is tested, learnt or forgotten
                 self._bin_prev[i] = b_cur
                 continue
@@ -694,6 +716,11 @@ class PhaseMap:
                     self._learn(slot, (start + sgn * k) % bins, 1.0, xi, turned)
             self._bin_prev[i] = b_cur
             self._sweep[i] += min(d / period, 1.0) * (d / self.bin_rad - self._sweep[i])
+            # (a mean weighted by the angle turned and forgotten per angle, as the bins are)
+            f_pace = math.exp(-d * rate)
+            w_pace = self._pace_w[slot] * f_pace + d
+            self._pace_w[slot] = w_pace
+            self._pace[slot] += d * (d - self._pace[slot]) / w_pace
             # re-classification: due every 1/REFRESH_PER_SPOKE period, at once after a reversal
             since = self._since[i] + d
             self._since[i] = since

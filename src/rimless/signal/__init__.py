@@ -1,4 +1,5 @@
-"""Savitzky-Golay filtering, offline and streaming, and acceleration from velocity.
+"""Savitzky-Golay filtering, offline and streaming, acceleration from velocity, and the removal
+of the motor current's ripple at the rotor's rotation frequency.
 
 Depends only on numpy and scipy. See ``docs/signal.md`` for the filters, their delays and the
 warm-up policy of the streaming form.
@@ -11,6 +12,7 @@ from rimless.signal.derivative import (
     finite_difference_acceleration,
     savgol_acceleration,
 )
+from rimless.signal.ripple import RippleCanceller, RippleOutput, remove_ripple
 from rimless.signal.savgol import (
     DEFAULT_DELTA_S,
     DEFAULT_ORDER,
@@ -29,10 +31,13 @@ __all__ = [
     "DEFAULT_WINDOW",
     "FINITE_DIFFERENCE_DELAY_SAMPLES",
     "EvaluateAt",
+    "RippleCanceller",
+    "RippleOutput",
     "SavgolState",
     "StreamingSavgol",
     "effective_window",
     "finite_difference_acceleration",
+    "remove_ripple",
     "savgol_acceleration",
     "savgol_delay_samples",
     "savgol_smooth",
