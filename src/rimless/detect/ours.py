@@ -447,9 +447,7 @@ class OursCore:
         filt = np.empty((rows, m))
         free = np.empty((rows, m))
         cont = np.empty((rows, m))
-        cur_all = self._ripple.process(
-            block.current_a, block.position_rad, block.enabled
-        ).current_a.tolist()
+        cur_all = block.current_a.tolist()
         pos_all = block.position_rad.tolist()
         vel_all = block.velocity_rad_s.tolist()
         en_all = block.enabled.tolist()
@@ -460,11 +458,12 @@ class OursCore:
         started, q_d, q_count = self.started, self.q_d, self.q_count
         pos_prev, cur_prev = self.pos_prev, self.cur_prev
         pmap = self.map
+        ripple = self._ripple
         for k in range(rows):
-            cur = cur_all[k]
             pos = pos_all[k]
             vel = vel_all[k]
             en = en_all[k]
+            cur = ripple.process_row(cur_all[k], pos, en)[0]
             dphi = [0.0] * m
             sigma = [0.0] * m
             for i in wheels:

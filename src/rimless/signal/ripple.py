@@ -183,71 +183,85 @@ class RippleCanceller:
                 f"position_rad and enabled must have the shape of current_a {cur.shape}, got "
                 f"{pos.shape} and {en.shape}"
             )
-        ripple = np.zeros(cur.shape)
-        rows = cur.shape[0]
-        cur_l, pos_l, en_l = cur.tolist(), pos.tolist(), en.tolist()
-        ratio, decay, clip = self.gear_ratio, self._decay_per_rad, self._clip
-        for k in range(rows):
-            for i in range(self.motors):
-                if not en_l[k][i]:
-                    self._valid[i] = False
-                    continue
-                c = cur_l[k][i]
-                p = pos_l[k][i]
-                if not self._valid[i]:
-                    # (re)started: the rotor angle goes on from where it was, the first
-                    # difference is the next sample's
-                    if self._turned[i] == 0.0 and self._q_count[i] == 0.0:
-                        self._rotor[i] = ratio * p
-                    else:
-                        self._rotor[i] += ratio * math.remainder(p - self._position[i], _TURN_RAD)
-                    self._valid[i] = True
-                    self._position[i] = p
-                    self._current[i] = c
-                    self._sin[i] = math.sin(self._rotor[i])
-                    self._cos[i] = math.cos(self._rotor[i])
-                    ripple[k, i] = self._removed(i, self._sin[i], self._cos[i])
-                    continue
-                turn = ratio * math.remainder(p - self._position[i], _TURN_RAD)
-                rotor = self._rotor[i] + turn
-                s, co = math.sin(rotor), math.cos(rotor)
-                d = c - self._current[i]
-                ad = abs(d)
-                q = self._q[i]
-                # robust scale of the differences: a multiplicative median tracker of |dI|,
-                # started at the first nonzero |dI| with a step shrinking from 1/2 to _QSTEP
-                keep = q > 0.0 and ad <= clip * q
-                q0 = ad if q <= 0.0 else q
-                eta = max(_QSTEP, 1.0 / (2.0 + self._q_count[i]))
-                q_new = q0 * (1.0 + eta * (1.0 if ad > q0 else -1.0))
-                if q_new > 0.0:
-                    self._q[i] = q_new
-                    self._q_count[i] += 1.0
-                dphi = abs(turn)
-                if dphi > 0.0:
-                    f = math.exp(-dphi * decay)
-                    u = s - self._sin[i]
-                    v = co - self._cos[i]
-                    if keep:
-                        self._suu[i] = self._suu[i] * f + u * u
-                        self._suv[i] = self._suv[i] * f + u * v
-                        self._svv[i] = self._svv[i] * f + v * v
-                        self._sud[i] = self._sud[i] * f + u * d
-                        self._svd[i] = self._svd[i] * f + v * d
-                    else:
-                        self._suu[i] *= f
-                        self._suv[i] *= f
-                        self._svv[i] *= f
-                        self._sud[i] *= f
-                        self._svd[i] *= f
-                    self._turned[i] += dphi
-                self._rotor[i] = rotor
-                self._position[i] = p
-                self._current[i] = c
-                self._sin[i] = s
-                self._cos[i] = co
-                ripple[k, i] = self._removed(i, s, co)
+        ripple = np.array(
+            [
+                self.process_row(*row)[1]
+                for row in zip(cur.tolist(), pos.tolist(), en.tolist(), strict=True)
+            ]
+        ).reshape(cur.shape)
         return RippleOutput(cur - ripple, ripple)
+
+    def process_row(
+        self, current_a: list[float], position_rad: list[float], enabled: list[bool]
+    ) -> tuple[list[float], list[float]]:
+        """One sample of every motor as lists (the onboard path: no arrays): the current with
+        the ripple removed, and the ripple removed, A."""
+        out = list(current_a)
+        removed = [0.0] * self.motors
+        for i in range(self.motors):
+            if enabled[i]:
+                r = self._sample(i, current_a[i], position_rad[i])
+                removed[i] = r
+                out[i] = current_a[i] - r
+            else:
+                self._valid[i] = False
+        return out, removed
+
+    def _sample(self, i: int, c: float, p: float) -> float:
+        # one enabled sample of motor i: update the fit, return the ripple removed
+        ratio = self.gear_ratio
+        if not self._valid[i]:
+            # (re)started: the rotor angle goes on from where it was, the first difference is
+            # the next sample's
+            if self._turned[i] == 0.0 and self._q_count[i] == 0.0:
+                self._rotor[i] = ratio * p
+            else:
+                self._rotor[i] += ratio * math.remainder(p - self._position[i], _TURN_RAD)
+            self._valid[i] = True
+            self._position[i] = p
+            self._current[i] = c
+            self._sin[i] = math.sin(self._rotor[i])
+            self._cos[i] = math.cos(self._rotor[i])
+            return self._removed(i, self._sin[i], self._cos[i])
+        turn = ratio * math.remainder(p - self._position[i], _TURN_RAD)
+        rotor = self._rotor[i] + turn
+        s, co = math.sin(rotor), math.cos(rotor)
+        d = c - self._current[i]
+        ad = abs(d)
+        q = self._q[i]
+        # robust scale of the differences: a multiplicative median tracker of |dI|, started at
+        # the first nonzero |dI| with a step shrinking from 1/2 to _QSTEP
+        keep = q > 0.0 and ad <= self._clip * q
+        q0 = ad if q <= 0.0 else q
+        eta = max(_QSTEP, 1.0 / (2.0 + self._q_count[i]))
+        q_new = q0 * (1.0 + eta * (1.0 if ad > q0 else -1.0))
+        if q_new > 0.0:
+            self._q[i] = q_new
+            self._q_count[i] += 1.0
+        dphi = abs(turn)
+        if dphi > 0.0:
+            f = math.exp(-dphi * self._decay_per_rad)
+            u = s - self._sin[i]
+            v = co - self._cos[i]
+            if keep:
+                self._suu[i] = self._suu[i] * f + u * u
+                self._suv[i] = self._suv[i] * f + u * v
+                self._svv[i] = self._svv[i] * f + v * v
+                self._sud[i] = self._sud[i] * f + u * d
+                self._svd[i] = self._svd[i] * f + v * d
+            else:
+                self._suu[i] *= f
+                self._suv[i] *= f
+                self._svv[i] *= f
+                self._sud[i] *= f
+                self._svd[i] *= f
+            self._turned[i] += dphi
+        self._rotor[i] = rotor
+        self._position[i] = p
+        self._current[i] = c
+        self._sin[i] = s
+        self._cos[i] = co
+        return self._removed(i, s, co)
 
     def _removed(self, i: int, s: float, co: float) -> float:
         # the ripple removed from motor i at rotor angle (sin, cos) = (s, co): 0 until the rotor
