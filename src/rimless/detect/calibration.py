@@ -15,7 +15,13 @@ per wheel, the linear model of :mod:`rimless.detect.modelterms` to unlabelled re
    Calculated-Detection rule, eq. 3.32-3.33, on the calibrating fit) count as contact;
 3. one least-squares fit per wheel over all recordings for offset, scale (from the gravity
    term's coefficient, or the inertia term's if the wheel never touched the ground), Coulomb
-   and viscous friction.
+   and viscous friction. A friction term the recordings cannot tell from the offset is not
+   fitted (0, and ``coulomb_identified`` / ``viscous_identified`` false; the offset then holds
+   the constant part of the free current at the recorded speeds): Coulomb friction needs both
+   directions of rotation (each in ``IDENTIFY_MIN_SIGN_FRACTION`` of the samples), viscous
+   friction a spread of speeds (``IDENTIFY_MAX_VIF``). Fitted anyway, a wheel driven one way
+   at one speed gave an offset of 2.7e5 A and a viscous friction of the opposite size that
+   cancelled it at that speed and nowhere else.
 
 The fit quality is the R^2 and the residual RMS per wheel.
 """
@@ -50,6 +56,8 @@ __all__ = [
     "ANGLE_GRID_POINTS",
     "GRID_SUBSET_BLOCKS",
     "GRID_SUBSET_SAMPLES",
+    "IDENTIFY_MAX_VIF",
+    "IDENTIFY_MIN_SIGN_FRACTION",
     "Calibration",
     "CalibrationResult",
     "WheelCalibration",
@@ -72,6 +80,18 @@ GRID_SUBSET_BLOCKS = 20
 """Evenly spaced contiguous stretches the subset is made of (contiguous, so that a constant
 drive speed cannot alias a stride onto a few spoke phases)."""
 
+IDENTIFY_MIN_SIGN_FRACTION = 0.02
+"""Coulomb friction is fitted only if each direction of rotation holds at least this fraction
+of a wheel's fitted samples (one direction only: its sign column is the offset's)."""
+IDENTIFY_MAX_VIF = 100.0
+"""Viscous friction is fitted only if the speed column's variance inflation against the offset
+(and Coulomb) columns, ``sum(w^2) / (residual sum of squares of w regressed on them)``, is at
+most this: about a tenth of the speed's mean in spread; at one speed the column is a multiple
+of the offset's and the fit trades one for the other without bound. 10 or 30 instead made the
+gain's error on the benchmark suite's driving runs worse (median 0.288 -> 0.320 of the true
+gain at current gain 1): there the speed column also carries the load's coupling with the
+speed, and the fitted viscous friction can come out negative."""
+
 _MOVING_RAD_S = 0.05  # samples slower than this carry no friction sign / angle information
 _EM_ROUNDS = 3
 _EM_HALF_WINDOW = 10
@@ -91,6 +111,10 @@ class WheelCalibration:
         residual_rms_a: residual RMS of the fit, A (recording units).
         contact_fraction: fraction of fitted samples classified as contact.
         n_samples: samples used.
+        coulomb_identified: whether the recordings allowed Coulomb friction to be fitted (both
+            directions of rotation); if not it is 0 and the offset holds its current.
+        viscous_identified: whether they allowed viscous friction to be fitted (a spread of
+            speeds); if not it is 0 and the offset holds its current at the recorded speeds.
     """
 
     gain: float = 1.0
@@ -102,6 +126,8 @@ class WheelCalibration:
     residual_rms_a: float = math.nan
     contact_fraction: float = math.nan
     n_samples: int = 0
+    coulomb_identified: bool = True
+    viscous_identified: bool = True
 
 
 @dataclass(frozen=True, slots=True)
@@ -137,15 +163,19 @@ class CalibrationResult:
     sources: tuple[str, ...]
 
     def summary_lines(self) -> list[str]:
-        """One line per wheel: gain, offset, friction, R^2, residual RMS."""
+        """One line per wheel: gain, offset, friction (``-``: not identifiable from the
+        recordings), R^2, residual RMS."""
         lines = [
             f"{'wheel':>5} {'gain':>8} {'offset_A':>9} {'coulomb_Nm':>10} {'visc':>9} "
             f"{'ref_deg':>7} {'R2':>6} {'rms_A':>8} {'contact':>7}"
         ]
         for mid, w in sorted(self.calibration.wheels.items()):
+            coulomb = f"{w.coulomb_friction_nm:10.4g}" if w.coulomb_identified else f"{'-':>10}"
+            visc = (
+                f"{w.viscous_friction_nm_s_per_rad:9.2g}" if w.viscous_identified else f"{'-':>9}"
+            )
             lines.append(
-                f"{mid:>5} {w.gain:8.4f} {w.offset_a:9.4f} {w.coulomb_friction_nm:10.4g} "
-                f"{w.viscous_friction_nm_s_per_rad:9.2g} "
+                f"{mid:>5} {w.gain:8.4f} {w.offset_a:9.4f} {coulomb} {visc} "
                 f"{math.degrees(w.angle_reference_rad):7.1f} {w.r_squared:6.3f} "
                 f"{w.residual_rms_a:8.4f} {w.contact_fraction:7.2f}"
             )
@@ -265,6 +295,37 @@ def _fit(y: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray]:
     return beta, y - X @ beta
 
 
+def _identifiable(X: FloatArray) -> tuple[bool, bool]:
+    """Whether the Coulomb (column 1) and viscous (column 2) friction of a design are
+    identifiable from the offset (column 0): module constants ``IDENTIFY_*``."""
+    sgn = X[:, 1]
+    if sgn.size == 0:
+        return False, False
+    coulomb = min(float(np.mean(sgn > 0)), float(np.mean(sgn < 0))) >= IDENTIFY_MIN_SIGN_FRACTION
+    others = X[:, :2] if coulomb else X[:, :1]
+    w = X[:, 2]
+    coef, *_ = np.linalg.lstsq(others, w, rcond=None)
+    ss_res = float(np.sum((w - others @ coef) ** 2))
+    viscous = ss_res > 0.0 and float(np.sum(w * w)) <= IDENTIFY_MAX_VIF * ss_res
+    return coulomb, viscous
+
+
+def _fit_identifiable(y: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray, bool, bool]:
+    """The final fit: :func:`_fit` without the friction columns the data cannot identify
+    (their coefficients 0), and which friction terms were fitted."""
+    coulomb, viscous = _identifiable(X)
+    keep = [0, 3, 4]
+    if coulomb:
+        keep.append(1)
+    if viscous:
+        keep.append(2)
+    keep.sort()
+    fitted, resid = _fit(y, X[:, keep])
+    beta = np.zeros(X.shape[1])
+    beta[keep] = fitted
+    return beta, resid, coulomb, viscous
+
+
 def _moving_mean(x: FloatArray, half: int) -> FloatArray:
     c = np.concatenate([[0.0], np.cumsum(x)])
     n = x.size
@@ -380,6 +441,8 @@ def wheel_from_fit(
     resid: FloatArray,
     *,
     angle_reference_rad: float,
+    coulomb_identified: bool = True,
+    viscous_identified: bool = True,
 ) -> WheelCalibration:
     """The wheel's calibration from the fit ``y ~ X beta`` (columns: offset, Coulomb sign,
     velocity, inertia current, contact-gated gravity current; step 3 of the module docstring).
@@ -405,6 +468,8 @@ def wheel_from_fit(
         residual_rms_a=float(np.sqrt(np.mean(resid**2))),
         contact_fraction=contact_fraction,
         n_samples=int(y.size),
+        coulomb_identified=coulomb_identified,
+        viscous_identified=viscous_identified,
     )
 
 
@@ -427,8 +492,18 @@ def fit_wheel(
     delta, z = _fit_segment(params, motor_id, seg, variant, params.geometry.spoke_count)
     free, gravity = _design(params, motor_id, seg, delta, variant)
     X = np.column_stack([free, gravity * z])
-    beta, resid = _fit(current_a, X)
-    return wheel_from_fit(params, beta, X, current_a, resid, angle_reference_rad=delta), X
+    beta, resid, coulomb, viscous = _fit_identifiable(current_a, X)
+    wheel = wheel_from_fit(
+        params,
+        beta,
+        X,
+        current_a,
+        resid,
+        angle_reference_rad=delta,
+        coulomb_identified=coulomb,
+        viscous_identified=viscous,
+    )
+    return wheel, X
 
 
 def calibrate(
@@ -462,8 +537,17 @@ def calibrate(
             continue
         y = np.concatenate(ys)
         X = np.concatenate(Xs)
-        beta, resid = _fit(y, X)
-        wheels[mid] = wheel_from_fit(params, beta, X, y, resid, angle_reference_rad=last_ref)
+        beta, resid, coulomb, viscous = _fit_identifiable(y, X)
+        wheels[mid] = wheel_from_fit(
+            params,
+            beta,
+            X,
+            y,
+            resid,
+            angle_reference_rad=last_ref,
+            coulomb_identified=coulomb,
+            viscous_identified=viscous,
+        )
     calibration = Calibration(
         wheels=MappingProxyType(wheels),
         variant=variant,
@@ -538,6 +622,11 @@ def load_calibration(path: str | os.PathLike[str]) -> Calibration:
             raise ParameterError(f"{source}: wheels.{mid}.{bad[0]}: unknown key")
         kwargs: dict[str, Any] = {}
         for key, value in table.items():
+            if key in ("coulomb_identified", "viscous_identified"):
+                if not isinstance(value, bool):
+                    raise ParameterError(f"{source}: wheels.{mid}.{key}: must be true or false")
+                kwargs[key] = value
+                continue
             if key == "n_samples":
                 if not isinstance(value, int) or isinstance(value, bool):
                     raise ParameterError(f"{source}: wheels.{mid}.{key}: must be an integer")

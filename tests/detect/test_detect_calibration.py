@@ -1,0 +1,95 @@
+"""Calibration: friction terms only where the recordings can identify them."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rimless.detect import calibrate, load_calibration, save_calibration
+from rimless.detect.modelterms import model_terms
+from rimless.errors import RimlessError
+from rimless.params import load_params
+from rimless.recording import MotorTrace, Recording
+
+PARAMS = load_params(None)
+
+
+def _free_wheel(velocity_rad_s: np.ndarray, *, seed: int = 0) -> Recording:
+    """One wheel in the air at current gain 1: current = offset + Coulomb sgn(w) + viscous w +
+    the model's inertia current + noise, A."""
+    rng = np.random.default_rng(seed)
+    dt = 0.01
+    t = np.arange(velocity_rad_s.size, dtype=np.float64) * dt
+    pos = np.cumsum(velocity_rad_s) * dt
+    inertia, _ = model_terms(
+        PARAMS,
+        "01",
+        angle_rad=pos,
+        velocity_rad_s=velocity_rad_s,
+        acceleration_rad_s2=np.gradient(velocity_rad_s, dt),
+        variant="physical",
+    )
+    cur = (
+        -0.05
+        + 0.2 * np.sign(velocity_rad_s)
+        + 0.03 * velocity_rad_s
+        + inertia
+        + rng.normal(0.0, 0.02, t.size)
+    )
+    trace = MotorTrace(cur, pos, velocity_rad_s, np.ones(t.size, dtype=bool))
+    return Recording(time_s=t, sample_rate_hz=100.0, motors={"01": trace}, source="free.h5")
+
+
+def test_one_direction_at_one_speed_fits_no_friction_and_a_sane_offset() -> None:
+    # 2 rad/s one way with 1 % of speed noise: the speed column is nearly the offset's, and an
+    # unrestricted fit trades them without bound (2.7e5 A on the benchmark suite's wheel-flat)
+    w = 2.0 * (1.0 + 0.01 * np.random.default_rng(1).standard_normal(3000))
+    cal = calibrate([_free_wheel(w)], params=PARAMS).calibration.wheels["01"]
+    assert not cal.coulomb_identified
+    assert not cal.viscous_identified
+    assert cal.coulomb_friction_nm == 0.0
+    assert cal.viscous_friction_nm_s_per_rad == 0.0
+    # the offset holds the free current at that speed: -0.05 + 0.2 + 0.06
+    assert cal.offset_a == pytest.approx(0.21, abs=0.01)
+
+
+def test_both_directions_and_a_spread_of_speeds_fit_both_frictions() -> None:
+    t = np.arange(6000) * 0.01
+    w = 3.0 * np.sin(2.0 * math.pi * t / 20.0)
+    cal = calibrate([_free_wheel(w, seed=2)], params=PARAMS).calibration.wheels["01"]
+    assert cal.coulomb_identified
+    assert cal.viscous_identified
+    k_t = PARAMS.drive.torque_constant_nm_per_a
+    iota = PARAMS.drive.gear_ratio
+    assert cal.offset_a == pytest.approx(-0.05, abs=0.02)
+    assert cal.gain * cal.coulomb_friction_nm / k_t == pytest.approx(0.2, abs=0.02)
+    assert cal.gain * cal.viscous_friction_nm_s_per_rad * iota / k_t == pytest.approx(
+        0.03, abs=0.01
+    )
+
+
+def test_identified_flags_round_trip_and_are_checked(tmp_path: Path) -> None:
+    w = np.full(2000, 1.5)
+    cal = calibrate([_free_wheel(w, seed=3)], params=PARAMS).calibration
+    path = tmp_path / "cal.toml"
+    save_calibration(path, cal, force=False)
+    back = load_calibration(path).wheels["01"]
+    assert not back.coulomb_identified
+    assert not back.viscous_identified
+    assert "coulomb_identified = false" in path.read_text("utf-8")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[wheels.01]\ngain = 1.0\nviscous_identified = 1\n")
+    with pytest.raises(RimlessError, match=r"bad.toml: wheels.01.viscous_identified"):
+        load_calibration(bad)
+
+
+def test_summary_marks_what_was_not_identified() -> None:
+    w = np.full(2000, -1.5)
+    res = calibrate([_free_wheel(w, seed=4)], params=PARAMS)
+    row = res.summary_lines()[1].split()
+    assert row[0] == "01"
+    assert row[3] == "-"
+    assert row[4] == "-"
