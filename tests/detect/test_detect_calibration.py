@@ -10,6 +10,7 @@ import pytest
 
 from rimless.detect import calibrate, load_calibration, save_calibration
 from rimless.detect.modelterms import model_terms
+from rimless.detect.synthetic import synthetic_recording
 from rimless.errors import RimlessError
 from rimless.params import load_params
 from rimless.recording import MotorTrace, Recording
@@ -93,3 +94,31 @@ def test_summary_marks_what_was_not_identified() -> None:
     assert row[0] == "01"
     assert row[3] == "-"
     assert row[4] == "-"
+
+
+@pytest.mark.parametrize("gain", [0.1, 1.0])
+def test_a_lifted_rover_is_not_calibrated_from_noise_taken_as_contact(gain: float) -> None:
+    # wheels in the air: the alternation used to label ~40 % of the samples contact and take the
+    # gravity coefficient, 1-3 % of the true gain, as the gain
+    rec = synthetic_recording(gait="free", duration_s=8.0, seed=1, gain=gain, noise_fraction=0.05)
+    cal = calibrate([rec], params=PARAMS).calibration
+    for w in cal.wheels.values():
+        assert w.contact_fraction == 0.0
+        if w.gain_identified:  # from the inertia current
+            assert 0.3 * gain < w.gain < 3.5 * gain
+        else:
+            assert w.gain == 1.0
+    assert any(not w.gain_identified for w in cal.wheels.values())
+    assert any(w.gain_identified for w in cal.wheels.values())
+    lines = calibrate([rec], params=PARAMS).summary_lines()
+    assert any(line.split()[1] == "-" for line in lines[1:])
+
+
+def test_gain_identified_round_trips(tmp_path: Path) -> None:
+    rec = synthetic_recording(gait="free", duration_s=8.0, seed=1, gain=0.1, noise_fraction=0.05)
+    cal = calibrate([rec], params=PARAMS).calibration
+    path = tmp_path / "cal.toml"
+    save_calibration(path, cal, force=False)
+    back = load_calibration(path)
+    for mid, w in cal.wheels.items():
+        assert back.wheels[mid].gain_identified == w.gain_identified

@@ -21,7 +21,11 @@ per wheel, the linear model of :mod:`rimless.detect.modelterms` to unlabelled re
    directions of rotation (each in ``IDENTIFY_MIN_SIGN_FRACTION`` of the samples), viscous
    friction a spread of speeds (``IDENTIFY_MAX_VIF``). Fitted anyway, a wheel driven one way
    at one speed gave an offset of 2.7e5 A and a viscous friction of the opposite size that
-   cancelled it at that speed and nowhere else.
+   cancelled it at that speed and nowhere else. A wheel whose gravity term explains less than
+   ``GRAVITY_MIN_SHARE`` of what the free model leaves is taken as never on the ground (a lifted
+   rover: the alternation labels noise as contact) and fitted without it; its gain is the
+   inertia term's if significant (``INERTIA_MIN_T``), else not identifiable
+   (``gain_identified`` false).
 
 The fit quality is the R^2 and the residual RMS per wheel.
 """
@@ -54,10 +58,12 @@ from rimless.signal import savgol_acceleration
 
 __all__ = [
     "ANGLE_GRID_POINTS",
+    "GRAVITY_MIN_SHARE",
     "GRID_SUBSET_BLOCKS",
     "GRID_SUBSET_SAMPLES",
     "IDENTIFY_MAX_VIF",
     "IDENTIFY_MIN_SIGN_FRACTION",
+    "INERTIA_MIN_T",
     "Calibration",
     "CalibrationResult",
     "WheelCalibration",
@@ -92,6 +98,17 @@ gain's error on the benchmark suite's driving runs worse (median 0.288 -> 0.320 
 gain at current gain 1): there the speed column also carries the load's coupling with the
 speed, and the fitted viscous friction can come out negative."""
 
+GRAVITY_MIN_SHARE = 0.1
+"""The contact-gated gravity term must explain at least this fraction of the variance the free
+model leaves (its residual sum of squares), else the wheel is taken as never on the ground and
+fitted without it: on a lifted rover the alternation labels noise as contact (about 40 % of the
+samples) and the gravity coefficient, 0.01-0.05 of the true gain, is noise (the benchmark
+suite's lifted runs: 2-3 % explained; its driving runs: 25-60 %)."""
+INERTIA_MIN_T = 3.0
+"""Without contact the gain is the inertia term's coefficient if that is this many standard
+errors above 0; else the gain is not identifiable (1, ``gain_identified`` false): a wheel in
+the air barely accelerates against its own inertia, and its current is friction and offset."""
+
 _MOVING_RAD_S = 0.05  # samples slower than this carry no friction sign / angle information
 _EM_ROUNDS = 3
 _EM_HALF_WINDOW = 10
@@ -115,6 +132,9 @@ class WheelCalibration:
             directions of rotation); if not it is 0 and the offset holds its current.
         viscous_identified: whether they allowed viscous friction to be fitted (a spread of
             speeds); if not it is 0 and the offset holds its current at the recorded speeds.
+        gain_identified: whether they allowed the gain to be fitted (contact, or a significant
+            inertia current); if not it is 1, and the friction torques (current / gain) are in
+            units of the unknown gain.
     """
 
     gain: float = 1.0
@@ -128,6 +148,7 @@ class WheelCalibration:
     n_samples: int = 0
     coulomb_identified: bool = True
     viscous_identified: bool = True
+    gain_identified: bool = True
 
 
 @dataclass(frozen=True, slots=True)
@@ -164,7 +185,7 @@ class CalibrationResult:
 
     def summary_lines(self) -> list[str]:
         """One line per wheel: gain, offset, friction (``-``: not identifiable from the
-        recordings), R^2, residual RMS."""
+        recordings), R^2, residual RMS, contact fraction."""
         lines = [
             f"{'wheel':>5} {'gain':>8} {'offset_A':>9} {'coulomb_Nm':>10} {'visc':>9} "
             f"{'ref_deg':>7} {'R2':>6} {'rms_A':>8} {'contact':>7}"
@@ -174,8 +195,9 @@ class CalibrationResult:
             visc = (
                 f"{w.viscous_friction_nm_s_per_rad:9.2g}" if w.viscous_identified else f"{'-':>9}"
             )
+            gain = f"{w.gain:8.4f}" if w.gain_identified else f"{'-':>8}"
             lines.append(
-                f"{mid:>5} {w.gain:8.4f} {w.offset_a:9.4f} {coulomb} {visc} "
+                f"{mid:>5} {gain} {w.offset_a:9.4f} {coulomb} {visc} "
                 f"{math.degrees(w.angle_reference_rad):7.1f} {w.r_squared:6.3f} "
                 f"{w.residual_rms_a:8.4f} {w.contact_fraction:7.2f}"
             )
@@ -326,6 +348,34 @@ def _fit_identifiable(y: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatAr
     return beta, resid, coulomb, viscous
 
 
+def _final_fit(
+    y: FloatArray, X: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, bool, bool]:
+    """:func:`_fit_identifiable`, and again without the gravity column if it explains less than
+    ``GRAVITY_MIN_SHARE`` of what the free model leaves: (beta, residual, the design used,
+    Coulomb and viscous friction identified)."""
+    beta, resid, coulomb, viscous = _fit_identifiable(y, X)
+    if not np.any(X[:, 4] != 0):
+        return beta, resid, X, coulomb, viscous
+    free_x = X.copy()
+    free_x[:, 4] = 0.0
+    f_beta, f_resid, f_coulomb, f_viscous = _fit_identifiable(y, free_x)
+    left = float(np.sum(f_resid**2))
+    if left > 0.0 and left - float(np.sum(resid**2)) < GRAVITY_MIN_SHARE * left:
+        return f_beta, f_resid, free_x, f_coulomb, f_viscous
+    return beta, resid, X, coulomb, viscous
+
+
+def _inertia_t(X: FloatArray, resid: FloatArray, beta: FloatArray) -> float:
+    """The inertia coefficient (column 3) over its standard error (0 if it has none)."""
+    dof = X.shape[0] - X.shape[1]
+    if dof <= 0:
+        return 0.0
+    s2 = float(np.sum(resid**2)) / dof
+    var = s2 * float(np.linalg.pinv(X.T @ X)[3, 3])
+    return float(beta[3]) / math.sqrt(var) if var > 0.0 else 0.0
+
+
 def _moving_mean(x: FloatArray, half: int) -> FloatArray:
     c = np.concatenate([[0.0], np.cumsum(x)])
     n = x.size
@@ -448,16 +498,19 @@ def wheel_from_fit(
     velocity, inertia current, contact-gated gravity current; step 3 of the module docstring).
 
     The gain is the gravity term's coefficient if positive and the wheel touched the ground in
-    over 5 % of the samples, else the inertia term's if positive, else 1."""
+    over 5 % of the samples, else the inertia term's if ``INERTIA_MIN_T`` standard errors above
+    0, else 1 (not identified)."""
     k_t = params.drive.torque_constant_nm_per_a
     iota = params.drive.gear_ratio
     contact_fraction = float(np.mean(X[:, 4] != 0)) if X.shape[0] else 0.0
+    gain_identified = True
     if beta[4] > 0 and contact_fraction > 0.05:
         gain = float(beta[4])
-    elif beta[3] > 0 and np.std(X[:, 3]) > 0:
+    elif np.std(X[:, 3]) > 0 and _inertia_t(X, resid, beta) >= INERTIA_MIN_T:
         gain = float(beta[3])
     else:
         gain = 1.0
+        gain_identified = False
     return WheelCalibration(
         gain=gain,
         offset_a=float(beta[0]),
@@ -470,6 +523,7 @@ def wheel_from_fit(
         n_samples=int(y.size),
         coulomb_identified=coulomb_identified,
         viscous_identified=viscous_identified,
+        gain_identified=gain_identified,
     )
 
 
@@ -491,8 +545,7 @@ def fit_wheel(
     seg = _Segment(current_a, position_rad, velocity_rad_s, acceleration_rad_s2, "")
     delta, z = _fit_segment(params, motor_id, seg, variant, params.geometry.spoke_count)
     free, gravity = _design(params, motor_id, seg, delta, variant)
-    X = np.column_stack([free, gravity * z])
-    beta, resid, coulomb, viscous = _fit_identifiable(current_a, X)
+    beta, resid, X, coulomb, viscous = _final_fit(current_a, np.column_stack([free, gravity * z]))
     wheel = wheel_from_fit(
         params,
         beta,
@@ -537,7 +590,7 @@ def calibrate(
             continue
         y = np.concatenate(ys)
         X = np.concatenate(Xs)
-        beta, resid, coulomb, viscous = _fit_identifiable(y, X)
+        beta, resid, X, coulomb, viscous = _final_fit(y, X)
         wheels[mid] = wheel_from_fit(
             params,
             beta,
@@ -622,7 +675,7 @@ def load_calibration(path: str | os.PathLike[str]) -> Calibration:
             raise ParameterError(f"{source}: wheels.{mid}.{bad[0]}: unknown key")
         kwargs: dict[str, Any] = {}
         for key, value in table.items():
-            if key in ("coulomb_identified", "viscous_identified"):
+            if key in ("coulomb_identified", "viscous_identified", "gain_identified"):
                 if not isinstance(value, bool):
                     raise ParameterError(f"{source}: wheels.{mid}.{key}: must be true or false")
                 kwargs[key] = value
