@@ -122,3 +122,11 @@ def test_gain_identified_round_trips(tmp_path: Path) -> None:
     back = load_calibration(path)
     for mid, w in cal.wheels.items():
         assert back.wheels[mid].gain_identified == w.gain_identified
+
+
+def test_a_wheel_that_never_turns_has_nothing_identified() -> None:
+    cal = calibrate([_free_wheel(np.zeros(500))], params=PARAMS).calibration.wheels["01"]
+    assert cal.n_samples == 0
+    assert not cal.gain_identified
+    assert not cal.coulomb_identified
+    assert not cal.viscous_identified

@@ -586,7 +586,10 @@ def calibrate(
             ys.append(seg.current)
             Xs.append(np.column_stack([free, gravity * z]))
         if not ys:
-            wheels[mid] = WheelCalibration()
+            # no moving sample: nothing is identified
+            wheels[mid] = WheelCalibration(
+                coulomb_identified=False, viscous_identified=False, gain_identified=False
+            )
             continue
         y = np.concatenate(ys)
         X = np.concatenate(Xs)
