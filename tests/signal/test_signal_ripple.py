@@ -62,10 +62,11 @@ def test_no_ripple_leaves_the_current_as_it_is() -> None:
 
 def test_nothing_is_removed_before_min_revolutions() -> None:
     cur, pos, en, _ = _drive(speed_rad_s=0.5)
-    out = remove_ripple(cur, pos, en, gear_ratio=GEAR, min_revolutions=4.0)
+    c = RippleCanceller(1, gear_ratio=GEAR, min_revolutions=4.0)
+    out = c.process(cur[:, None], pos[:, None], en[:, None])
     rotor_rev = GEAR * (pos - pos[0]) / (2.0 * math.pi)
-    assert np.all(out.ripple_a[rotor_rev < 3.9] == 0.0)
-    assert np.any(out.ripple_a[rotor_rev > 10.0] != 0.0)
+    assert np.all(out.ripple_a[rotor_rev < 3.9, 0] == 0.0)
+    assert np.any(out.ripple_a[rotor_rev > 10.0, 0] != 0.0)
 
 
 def _oracle(

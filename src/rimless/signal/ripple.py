@@ -275,18 +275,11 @@ class RippleCanceller:
 
 
 def remove_ripple(
-    current_a: ArrayLike,
-    position_rad: ArrayLike,
-    enabled: ArrayLike,
-    *,
-    gear_ratio: float,
-    memory_revolutions: float = MEMORY_REVOLUTIONS,
-    min_revolutions: float = MIN_REVOLUTIONS,
-    significance: float = SIGNIFICANCE,
-    clip_sigmas: float = CLIP_SIGMAS,
+    current_a: ArrayLike, position_rad: ArrayLike, enabled: ArrayLike, *, gear_ratio: float
 ) -> RippleOutput:
-    """:class:`RippleCanceller` over whole arrays ``(samples, motors)`` (or one motor's 1-D
-    arrays, returned 1-D): causal, so its output equals the streaming form's."""
+    """A :class:`RippleCanceller` with its default options over whole arrays ``(samples,
+    motors)`` (or one motor's 1-D arrays, returned 1-D): causal, so its output equals the
+    streaming form's. (Other options: the class.)"""
     cur = np.asarray(current_a, dtype=np.float64)
     one = cur.ndim == 1
     pos = np.asarray(position_rad, dtype=np.float64)
@@ -295,15 +288,7 @@ def remove_ripple(
         cur, pos, en = cur[:, None], pos[:, None], en[:, None]
     if cur.ndim != 2:
         raise ValueError(f"current_a must be 1-D or 2-D, got shape {cur.shape}")
-    canceller = RippleCanceller(
-        cur.shape[1],
-        gear_ratio=gear_ratio,
-        memory_revolutions=memory_revolutions,
-        min_revolutions=min_revolutions,
-        significance=significance,
-        clip_sigmas=clip_sigmas,
-    )
-    out = canceller.process(cur, pos, en)
+    out = RippleCanceller(cur.shape[1], gear_ratio=gear_ratio).process(cur, pos, en)
     if one:
         return RippleOutput(out.current_a[:, 0], out.ripple_a[:, 0])
     return out
