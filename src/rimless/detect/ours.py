@@ -112,6 +112,7 @@ from rimless.detect.phasemap import PhaseMap
 from rimless.detect.probability import LAYER_ERROR, contact_probability
 from rimless.detect.stream import StreamInput, StreamOutput
 from rimless.params import Params
+from rimless.signal.median import MAD_TO_SIGMA, track_median
 from rimless.signal.ripple import RippleCanceller
 
 __all__ = [
@@ -169,8 +170,7 @@ structure seen, per quarter period of stretch (a contact curve turns by ~0.3 of 
 over a quarter period)."""
 _DIRECTION_DEADBAND_RAD_S = 0.05
 _TURN_RAD = 2.0 * math.pi
-_QSTEP = 0.02  # relative step of the quantile trackers (converged: +-2 % per sample)
-_MAD_TO_SIGMA = 1.4826
+_QSTEP = 0.02  # relative step of the amplitude's quantile tracker (converged: +-2 % per sample)
 _WARM_MAX = 4096
 _FLAT_MEAN = 8  # warm-up flatness test: samples averaged
 _FLAT_MIN = 8  # warm-up flat-air test: fewest samples in the stretch and before it
@@ -452,7 +452,7 @@ class OursCore:
         vel_all = block.velocity_rad_s.tolist()
         en_all = block.enabled.tolist()
         sin_pin = self._sin_pin
-        sig_of_q = _MAD_TO_SIGMA / math.sqrt(2.0)
+        sig_of_q = MAD_TO_SIGMA / math.sqrt(2.0)
         a_b_rad = BASELINE_SPOKES * self.period
         wheels = range(m)
         started, q_d, q_count = self.started, self.q_d, self.q_count
@@ -478,19 +478,13 @@ class OursCore:
                     # (modulo a turn: an encoder angle reported wrapped to one revolution
                     # jumps by 2 pi; no wheel turns half a revolution in one sample)
                     dphi[i] = abs(math.remainder(pos[i] - pos_prev[i], _TURN_RAD))
-                # noise: running median of |dI| (multiplicative quantile tracker), started from
-                # the first nonzero |dI|, with a step that shrinks from 1/2 to _QSTEP so that it
-                # converges within tens of samples whatever the scale
+                # noise: running median of |dI| (rimless.signal.median.track_median: started
+                # from the first nonzero |dI|, it converges within tens of samples whatever the
+                # scale)
                 q = q_d[i]
-                fresh = q <= 0.0
-                if e and not (first and fresh):
-                    d_i = abs(c - cur_prev[i])
-                    q0 = d_i if fresh else q
-                    eta = max(_QSTEP, 1.0 / (2.0 + q_count[i]))
-                    q = q0 * (1.0 + eta * (1.0 if d_i > q0 else -1.0))
+                if e and not (first and q <= 0.0):
+                    q, q_count[i] = track_median(q, q_count[i], abs(c - cur_prev[i]))
                     q_d[i] = q
-                    if q > 0.0:
-                        q_count[i] += 1.0
                 sigma[i] = q * sig_of_q
             if self._any_warm:
                 self._warmup(cur, en, sigma, dphi)

@@ -12,6 +12,7 @@ from rimless.signal.derivative import (
     finite_difference_acceleration,
     savgol_acceleration,
 )
+from rimless.signal.median import MAD_TO_SIGMA, MEDIAN_STEP, track_median
 from rimless.signal.ripple import RippleCanceller, RippleOutput, remove_ripple
 from rimless.signal.savgol import (
     DEFAULT_DELTA_S,
@@ -30,6 +31,8 @@ __all__ = [
     "DEFAULT_ORDER",
     "DEFAULT_WINDOW",
     "FINITE_DIFFERENCE_DELAY_SAMPLES",
+    "MAD_TO_SIGMA",
+    "MEDIAN_STEP",
     "EvaluateAt",
     "RippleCanceller",
     "RippleOutput",
@@ -43,4 +46,5 @@ __all__ = [
     "savgol_smooth",
     "savgol_smooth_blocks",
     "savgol_smooth_many",
+    "track_median",
 ]

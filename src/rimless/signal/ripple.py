@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rimless._typing import ArrayLike, BoolArray, FloatArray
+from rimless.signal.median import MAD_TO_SIGMA, track_median
 
 __all__ = [
     "CLIP_SIGMAS",
@@ -65,8 +66,6 @@ CLIP_SIGMAS = 4.0
 """Differences beyond this many robust standard deviations are left out of the fit."""
 
 _TURN_RAD = 2.0 * math.pi
-_MAD_TO_SIGMA = 1.4826
-_QSTEP = 0.02  # relative step of the median tracker of |dI| once converged
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,7 +115,7 @@ class RippleCanceller:
         self._decay_per_rad = 1.0 / (_TURN_RAD * memory_revolutions)
         self._min_rad = _TURN_RAD * min_revolutions
         self._wald = significance * significance
-        self._clip = clip_sigmas * _MAD_TO_SIGMA
+        self._clip = clip_sigmas * MAD_TO_SIGMA
         m = motors
         self._valid = [False] * m  # the previous sample was enabled
         self._position = [0.0] * m  # its wheel angle, rad
@@ -160,7 +159,7 @@ class RippleCanceller:
         sud, svd = self._sud[i], self._svd[i]
         a = (svv * sud - suv * svd) / det
         b = (suu * svd - suv * sud) / det
-        sigma = _MAD_TO_SIGMA * self._q[i]
+        sigma = MAD_TO_SIGMA * self._q[i]
         quad = a * a * suu + 2.0 * a * b * suv + b * b * svv
         wald = quad / (sigma * sigma) if sigma > 0.0 else 0.0
         return a, b, wald
@@ -229,15 +228,9 @@ class RippleCanceller:
         d = c - self._current[i]
         ad = abs(d)
         q = self._q[i]
-        # robust scale of the differences: a multiplicative median tracker of |dI|, started at
-        # the first nonzero |dI| with a step shrinking from 1/2 to _QSTEP
+        # robust scale of the differences: the running median of |dI| (track_median)
         keep = q > 0.0 and ad <= self._clip * q
-        q0 = ad if q <= 0.0 else q
-        eta = max(_QSTEP, 1.0 / (2.0 + self._q_count[i]))
-        q_new = q0 * (1.0 + eta * (1.0 if ad > q0 else -1.0))
-        if q_new > 0.0:
-            self._q[i] = q_new
-            self._q_count[i] += 1.0
+        self._q[i], self._q_count[i] = track_median(q, self._q_count[i], ad)
         dphi = abs(turn)
         if dphi > 0.0:
             f = math.exp(-dphi * self._decay_per_rad)
