@@ -45,6 +45,7 @@ __all__ = [
     "SUITE",
     "measure_generalization",
     "measure_quality",
+    "quick_specs",
     "simulate_runs",
 ]
 
@@ -156,6 +157,13 @@ def _probability(pairs: list[_Run]) -> dict[str, Any]:
     return scores.to_dict()
 
 
+def quick_specs(specs: Sequence[SimSpec], runs: int) -> list[SimSpec]:
+    """``--quick``: the first ``runs`` specs, each cut to ``QUICK_DURATION_S``."""
+    return [
+        dataclasses.replace(s, duration_s=min(s.duration_s, QUICK_DURATION_S)) for s in specs[:runs]
+    ]
+
+
 _Gain = TypeVar("_Gain", float, float | None)
 
 
@@ -200,10 +208,7 @@ def _run_suite(
 
     specs = suite(name)
     if quick:
-        specs = [
-            dataclasses.replace(s, duration_s=min(s.duration_s, QUICK_DURATION_S))
-            for s in specs[:quick_runs]
-        ]
+        specs = quick_specs(specs, quick_runs)
     names = detector_names()
     keys = [_OWN if g is None else f"{g:g}" for g in gains]
     results: dict[str, dict[str, list[_Run]]] = {k: {n: [] for n in names} for k in keys}

@@ -249,10 +249,7 @@ def measure_robustness(*, quick: bool, progress: Callable[[str], None]) -> Secti
 
     specs = [s for s in suite(quality.SUITE) if s.case in quality.DRIVING_CASES]
     if quick:
-        specs = [
-            dataclasses.replace(s, duration_s=min(s.duration_s, quality.QUICK_DURATION_S))
-            for s in specs[:QUICK_RUNS]
-        ]
+        specs = quality.quick_specs(specs, QUICK_RUNS)
     gains = quality.CURRENT_GAINS
     pools = {p.name: {f"{g:g}": quality.Pooled() for g in gains} for p in PERTURBATIONS}
     runs = quality.simulate_runs(specs, gains, progress=progress, label="robustness")
