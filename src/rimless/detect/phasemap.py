@@ -136,7 +136,7 @@ the one its template was learnt at (the mean over the template's memory, weighte
 turned as the bins are): the gait-phase prior is that of a steady gait, and while the rover
 brakes to a stop or speeds up the angles of touchdown and liftoff move (generalization suite,
 rough ground with a stop, gen20: a stance's braking load published air at the learnt angle of
-liftoff just before the stop, and a standstill keeps the state, 0.716 -> 0.867)."""
+liftoff just before the stop, and a standstill keeps the state, 0.716 -> 0.864)."""
 RELEARN_SPOKES = 1.0
 """After an alarm the map is used again once it has fitted for this many spoke periods."""
 NEGATIVE_END_DESCENT = 0.25
