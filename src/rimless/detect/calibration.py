@@ -332,10 +332,10 @@ def _identifiable(X: FloatArray) -> tuple[bool, bool]:
     return coulomb, viscous
 
 
-def _fit_identifiable(y: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatArray, bool, bool]:
-    """The final fit: :func:`_fit` without the friction columns the data cannot identify
-    (their coefficients 0), and which friction terms were fitted."""
-    coulomb, viscous = _identifiable(X)
+def _fit_columns(
+    y: FloatArray, X: FloatArray, *, coulomb: bool, viscous: bool
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`_fit` without the friction columns not identified (their coefficients 0)."""
     keep = [0, 3, 4]
     if coulomb:
         keep.append(1)
@@ -345,24 +345,26 @@ def _fit_identifiable(y: FloatArray, X: FloatArray) -> tuple[FloatArray, FloatAr
     fitted, resid = _fit(y, X[:, keep])
     beta = np.zeros(X.shape[1])
     beta[keep] = fitted
-    return beta, resid, coulomb, viscous
+    return beta, resid
 
 
 def _final_fit(
     y: FloatArray, X: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray, bool, bool]:
-    """:func:`_fit_identifiable`, and again without the gravity column if it explains less than
-    ``GRAVITY_MIN_SHARE`` of what the free model leaves: (beta, residual, the design used,
-    Coulomb and viscous friction identified)."""
-    beta, resid, coulomb, viscous = _fit_identifiable(y, X)
+    """The final fit: only the friction terms the data identify (:func:`_identifiable`), and
+    again without the gravity column if it explains less than ``GRAVITY_MIN_SHARE`` of what the
+    free model leaves: (beta, residual, the design used, Coulomb and viscous friction
+    identified)."""
+    coulomb, viscous = _identifiable(X)
+    beta, resid = _fit_columns(y, X, coulomb=coulomb, viscous=viscous)
     if not np.any(X[:, 4] != 0):
         return beta, resid, X, coulomb, viscous
     free_x = X.copy()
     free_x[:, 4] = 0.0
-    f_beta, f_resid, f_coulomb, f_viscous = _fit_identifiable(y, free_x)
+    f_beta, f_resid = _fit_columns(y, free_x, coulomb=coulomb, viscous=viscous)
     left = float(np.sum(f_resid**2))
     if left > 0.0 and left - float(np.sum(resid**2)) < GRAVITY_MIN_SHARE * left:
-        return f_beta, f_resid, free_x, f_coulomb, f_viscous
+        return f_beta, f_resid, free_x, coulomb, viscous
     return beta, resid, X, coulomb, viscous
 
 
