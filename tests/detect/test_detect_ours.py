@@ -1,4 +1,4 @@
-"""``ours``: the motor ripple is removed before the detector sees the current."""
+"""``ours``: the motor ripple is removed first; the warm-up covers the same time at any rate."""
 
 from __future__ import annotations
 
@@ -26,3 +26,31 @@ def test_ours_removes_the_ripple_at_the_rotor_frequency() -> None:
     basis = np.column_stack((np.sin(gear * pos[late]), np.cos(gear * pos[late])))
     seen, *_ = np.linalg.lstsq(basis, out.filtered_current_a[late, 0] - 0.05, rcond=None)
     assert math.hypot(*seen) < 0.1 * 0.045
+
+
+def test_ours_warm_up_windows_are_durations_not_sample_counts() -> None:
+    """At 500 Hz a synchronous gait (always on the ground) is published in contact, as at
+    100 Hz: with the warm-up's median over 256 rows (0.5 s, a quarter of a spoke period at
+    1 rad/s) the provisional reference followed the contact curve, its flat bottom was taken
+    as the air and up to a quarter of a wheel's samples were published air."""
+    from rimless.detect import detect
+    from rimless.sim import simulate
+    from rimless.sim.config import Integration
+
+    rate = Integration(control_period_s=0.002, timestep_s=0.001)
+    for seed in (1, 2, 3):
+        rec = simulate(
+            "rover-sync",
+            speed_rad_s=1.0,
+            duration_s=8.0,
+            seed=seed,
+            current_gain=0.1,
+            integration=rate,
+        )
+        assert rec.sample_rate_hz == 500.0
+        res = detect(rec, method="ours", online=True)
+        for m in rec.motor_ids:
+            truth = rec.ground_truth_contact[m][rec.observable(m)]
+            assert truth.mean() > 0.99  # the gait keeps every wheel on the ground
+            published = res.contact[m][rec.observable(m)]
+            assert published.mean() >= 0.95, (seed, m, published.mean())

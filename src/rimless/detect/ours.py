@@ -171,12 +171,18 @@ over a quarter period)."""
 _DIRECTION_DEADBAND_RAD_S = 0.05
 _TURN_RAD = 2.0 * math.pi
 _QSTEP = 0.02  # relative step of the amplitude's quantile tracker (converged: +-2 % per sample)
-_WARM_MAX = 4096
 _FLAT_MEAN = 8  # warm-up flatness test: samples averaged
 _FLAT_MIN = 8  # warm-up flat-air test: fewest samples in the stretch and before it
-_FLAT_HISTORY = 512  # warm-up flat-air test: its structure is that of this many samples
 _FLAT_EVERY = 4  # the flat-air test runs on every _FLAT_EVERY-th moving warm-up sample
-_PROVISIONAL_ROWS = 256  # warm-up evidence: median over at most this many recent samples
+# the warm-up's windows are durations, so that they cover the same stretch of motion at any
+# sample rate (as sample counts, 256 rows were 0.5 s at 500 Hz, a quarter of a spoke period at
+# 1 rad/s: the provisional median followed a synchronous gait's contact curve and its flat
+# bottom was taken as the air; simulator, rover-sync at 1 rad/s and current gain 0.1, seeds
+# 1-6: the least contact fraction published per run 0.73-0.98 -> 0.88-0.99; at 100 Hz they
+# are the sample counts they were)
+_WARM_MAX_S = 40.96  # warm-up buffers: at most this long, s (4096 samples at 100 Hz)
+_FLAT_HISTORY_S = 5.12  # warm-up flat-air test: its structure is that of this long, s
+_PROVISIONAL_S = 2.56  # warm-up evidence: median over at most this long, s
 
 
 class OursCore:
@@ -210,6 +216,10 @@ class OursCore:
         self._warm_buf: list[np.ndarray] = []
         self._warm_z: list[np.ndarray] = []
         self._warm_rows = np.zeros(m, dtype=np.int64)
+        # the warm-up's windows in samples at this rate
+        self._warm_max = max(round(_WARM_MAX_S / self.dt), 4 * _FLAT_MIN)
+        self._flat_history = max(round(_FLAT_HISTORY_S / self.dt), 2 * _FLAT_MIN)
+        self._provisional_rows = max(round(_PROVISIONAL_S / self.dt), NEGATIVE_SAMPLES)
         self.b = [0.0] * m
         self.q_d = [0.0] * m  # median |dI|
         self.q_count = [0.0] * m
@@ -237,8 +247,8 @@ class OursCore:
         self._any_warm = True
         self.unlock_rad = [0.0] * m  # angle turned since the air level was last checked
         # warm-up: angle turned and direction-normalised current of each moving sample
-        self._mv_angle = np.zeros((m, _WARM_MAX))
-        self._mv_value = np.zeros((m, _WARM_MAX))
+        self._mv_angle = np.zeros((m, self._warm_max))
+        self._mv_value = np.zeros((m, self._warm_max))
         self._mv_count = [0] * m
         self._structure = [0.0] * m
         # the motor's ripple at its rotation frequency, removed before anything else
@@ -270,9 +280,9 @@ class OursCore:
         count = self._mv_count[i]
         ang = self._mv_angle[i, :count]
         vals = self._mv_value[i, :count]
-        # the structure seen: over the last _FLAT_HISTORY moving samples (the median and the
+        # the structure seen: over the last _FLAT_HISTORY_S of moving samples (the median and the
         # quantile by partition: np.quantile costs several times more)
-        hist = vals[max(count - _FLAT_HISTORY, 0) :]
+        hist = vals[max(count - self._flat_history, 0) :]
         if hist.size < 2 * _FLAT_MIN:
             return False
         mid = hist.size // 2
@@ -356,7 +366,7 @@ class OursCore:
         # air level; the window is the shortest enabled history among the warming wheels)
         counts = [int(c) for c, w in zip(self._warm_rows.tolist(), self.warm, strict=True) if w]
         window = min([c for c in counts if c > 0], default=1)
-        rows = np.asarray(self._warm_buf[-min(window, _PROVISIONAL_ROWS) :])
+        rows = np.asarray(self._warm_buf[-min(window, self._provisional_rows) :])
         ref = np.median(rows, axis=0)
         d = np.asarray(self.direction)
         spread = np.quantile(np.abs(rows - ref), AMPLITUDE_QUANTILE, axis=0)
@@ -404,11 +414,11 @@ class OursCore:
             self.turned[i] += dphi[i]
         self._warm_buf.append(np.array(cur))
         self._warm_z.append(np.array(self.z_warm, dtype=np.uint8))
-        if len(self._warm_buf) > _WARM_MAX:
+        if len(self._warm_buf) > self._warm_max:
             self._warm_buf.pop(0)
             self._warm_z.pop(0)
         warm = np.array(self.warm)
-        self._warm_rows = np.minimum(self._warm_rows + (warm & np.array(en)), _WARM_MAX)
+        self._warm_rows = np.minimum(self._warm_rows + (warm & np.array(en)), self._warm_max)
         done = warm & (np.array(self.turned) >= self.period)
         if done.any():
             self._end_warmup(done)
@@ -418,8 +428,8 @@ class OursCore:
             if not self.warm[i] or not en[i] or dphi[i] <= 0.0:
                 continue
             count = self._mv_count[i]
-            if count == _WARM_MAX:  # (a very slow warm-up) keep the newer half
-                half = _WARM_MAX // 2
+            if count == self._warm_max:  # (a very slow warm-up) keep the newer half
+                half = self._warm_max // 2
                 self._mv_angle[i, :half] = self._mv_angle[i, half:]
                 self._mv_value[i, :half] = self._mv_value[i, half:]
                 count = half
