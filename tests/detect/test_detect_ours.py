@@ -1,4 +1,4 @@
-"""``ours``: the motor ripple is removed first; the warm-up covers the same time at any rate."""
+"""``ours``: ripple removed first; the warm-up's windows hold at any sample rate and speed."""
 
 from __future__ import annotations
 
@@ -54,3 +54,19 @@ def test_ours_warm_up_windows_are_durations_not_sample_counts() -> None:
             assert truth.mean() > 0.99  # the gait keeps every wheel on the ground
             published = res.contact[m][rec.observable(m)]
             assert published.mean() >= 0.95, (seed, m, published.mean())
+
+
+def test_ours_warm_up_reference_spans_the_period_turned_at_a_slow_wheel() -> None:
+    """A synchronous gait at 0.25 rad/s (a spoke period takes 8 s) and current gain 0.1 is
+    published in contact: the warm-up's median over its last 2.56 s alone (a third of the
+    period) followed the contact curve, and up to a fifth of a wheel's samples were air."""
+    from rimless.detect import detect
+    from rimless.sim import simulate
+
+    for seed in (11, 13):
+        rec = simulate("rover-sync", speed_rad_s=0.25, duration_s=25.0, seed=seed, current_gain=0.1)
+        res = detect(rec, method="ours", online=True)
+        for m in rec.motor_ids:
+            seen = rec.observable(m)
+            assert rec.ground_truth_contact[m][seen].mean() > 0.99
+            assert res.contact[m][seen].mean() >= 0.96, (seed, m, res.contact[m][seen].mean())

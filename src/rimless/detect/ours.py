@@ -366,10 +366,19 @@ class OursCore:
         # air level; the window is the shortest enabled history among the warming wheels)
         counts = [int(c) for c, w in zip(self._warm_rows.tolist(), self.warm, strict=True) if w]
         window = min([c for c in counts if c > 0], default=1)
-        rows = np.asarray(self._warm_buf[-min(window, self._provisional_rows) :])
-        ref = np.median(rows, axis=0)
+        buf = self._warm_buf
+        rows = np.asarray(buf[-min(window, self._provisional_rows) :])
+        # the reference and the spread over the whole window, every stride-th row (at most
+        # _PROVISIONAL_S of them, the newest included): the warm-up's own period turned, not
+        # the last seconds (at a slow wheel those are a fraction of a period and the median
+        # follows the contact curve; rover-sync at 0.1 and 0.25 rad/s, current gain 0.1, seeds
+        # 11-12: 0.858 / 0.870 and 0.932 / 0.973 -> 0.955 / 0.888 and 0.995 / 0.974)
+        n = min(window, len(buf))
+        stride = -(-n // self._provisional_rows)
+        sparse = np.asarray(buf[len(buf) - n + (n - 1) % stride :: stride])
+        ref = np.median(sparse, axis=0)
         d = np.asarray(self.direction)
-        spread = np.quantile(np.abs(rows - ref), AMPLITUDE_QUANTILE, axis=0)
+        spread = np.quantile(np.abs(sparse - ref), AMPLITUDE_QUANTILE, axis=0)
         k = min(NEGATIVE_SAMPLES, rows.shape[0])
         y = d * (rows[-k:].mean(axis=0) - ref)
         th = np.maximum(K_SIGMA * sigma / math.sqrt(k), BAND_FRACTION * spread)
