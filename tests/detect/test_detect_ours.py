@@ -1,4 +1,4 @@
-"""``ours``: ripple removed first; the warm-up's windows hold at any sample rate and speed."""
+"""``ours``: ripple removed first; the warm-up at any rate and speed; the offline second look."""
 
 from __future__ import annotations
 
@@ -6,8 +6,9 @@ import math
 
 import numpy as np
 
-from rimless.detect import OursCore, StreamInput
+from rimless.detect import DetectionResult, OursCore, StreamInput
 from rimless.params import load_params
+from rimless.recording import Recording
 
 
 def test_ours_removes_the_ripple_at_the_rotor_frequency() -> None:
@@ -70,3 +71,31 @@ def test_ours_warm_up_reference_spans_the_period_turned_at_a_slow_wheel() -> Non
             seen = rec.observable(m)
             assert rec.ground_truth_contact[m][seen].mean() > 0.99
             assert res.contact[m][seen].mean() >= 0.96, (seed, m, res.contact[m][seen].mean())
+
+
+def _accuracy(rec: Recording, res: DetectionResult) -> float:
+    return float(
+        np.mean(
+            [
+                np.mean((res.contact[m] == rec.ground_truth_contact[m])[rec.observable(m)])
+                for m in rec.motor_ids
+            ]
+        )
+    )
+
+
+def test_ours_offline_decides_the_warm_up_again_and_nothing_else() -> None:
+    """Offline, the warm-up's provisional decisions (before a wheel has turned one spoke period,
+    4.2 s at 0.5 rad/s) are replaced where the map learnt over the whole recording is usable:
+    accuracy rises; after the warm-up both forms publish the same."""
+    from rimless.detect import detect
+    from rimless.sim import simulate
+
+    for seed in (1, 2, 3):
+        rec = simulate("rover-tripod", speed_rad_s=0.5, duration_s=10.0, seed=seed)
+        online = detect(rec, method="ours", online=True)
+        offline = detect(rec, method="ours", online=False)
+        assert _accuracy(rec, offline) >= _accuracy(rec, online) + 0.02
+        late = rec.time_s >= 6.0
+        for m in rec.motor_ids:
+            assert np.array_equal(offline.contact[m][late], online.contact[m][late])

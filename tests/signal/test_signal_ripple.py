@@ -147,3 +147,19 @@ def test_bad_input_is_refused() -> None:
         c.process(np.zeros((5, 3)), np.zeros((5, 3)), np.ones((5, 3), dtype=bool))
     with pytest.raises(ValueError, match="shape"):
         c.process(np.zeros((5, 2)), np.zeros((4, 2)), np.ones((5, 2), dtype=bool))
+
+
+@pytest.mark.parametrize("wrapped", [False, True])
+def test_rewind_removes_the_whole_recording_fit_from_the_first_sample(wrapped: bool) -> None:
+    current, pos, enabled, ripple = _drive(gear=66.5)
+    if wrapped:  # an encoder that wraps at a turn, a gear ratio that is not whole
+        pos = np.mod(pos, 2.0 * math.pi)
+    canceller = RippleCanceller(1, gear_ratio=66.5)
+    first = canceller.process(current[:, None], pos[:, None], enabled[:, None])
+    fitted = first.ripple_a[-200:, 0]
+    assert np.max(np.abs(fitted - ripple[-200:])) < 0.2 * 0.045
+    assert np.all(first.ripple_a[:50, 0] == 0.0)  # online, the start is not yet known
+    canceller.rewind()
+    again = canceller.process(current[:300, None], pos[:300, None], enabled[:300, None])
+    # the same rotor phase as on the first pass: the fit's ripple is removed from sample 0
+    assert np.max(np.abs(again.ripple_a[:, 0] - ripple[:300])) < 0.2 * 0.045

@@ -22,7 +22,7 @@ from rimless.detect.calibration import (
     save_calibration,
 )
 from rimless.detect.modelterms import gravity_shape, spoke_deviation_rad
-from rimless.detect.ours import OursCore
+from rimless.detect.ours import OursCore, decide_offline
 from rimless.detect.phasemap import PhaseMap, classify_template, flat_level
 from rimless.detect.result import DetectionResult, DetectionTraces
 from rimless.detect.shortcontact import ShortContactFilter, short_contact_filter
@@ -58,6 +58,7 @@ __all__ = [
     "calibrate",
     "calibrated_currents",
     "classify_template",
+    "decide_offline",
     "detect",
     "flat_level",
     "gravity_shape",

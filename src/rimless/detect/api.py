@@ -6,9 +6,11 @@ unknown, ERRATA scale check): offline, :func:`~rimless.detect.calibrate` on the 
 warm-up (``ThesisSettings.warmup_samples`` moving samples, 1 s at 100 Hz, and one spoke period
 turned: :data:`ONLINE_CALIBRATION_S`) and publish no contact before that, then keep adapting
 slowly (:mod:`rimless.detect.adaptive`), while "ours" adapts from its first samples on
-(:mod:`rimless.detect.ours`). A calibration that does not know this recording's angle
-references (they change at every power-up) gets them estimated the same way (offline on the
-recording, online at the warm-up; the rest of the calibration is then kept).
+(:mod:`rimless.detect.ours`: scale-free, it needs no calibration and none is fitted for it;
+offline, its warm-up is decided again with what the whole recording taught it,
+:func:`~rimless.detect.ours.decide_offline`). A calibration that does not know this
+recording's angle references (they change at every power-up) gets them estimated the same way
+(offline on the recording, online at the warm-up; the rest of the calibration is then kept).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import numpy as np
 from rimless._typing import FloatArray
 from rimless.detect.adaptive import OnlineCalibrator
 from rimless.detect.calibration import Calibration, WheelCalibration, calibrate
-from rimless.detect.ours import OursCore
+from rimless.detect.ours import OursCore, decide_offline
 from rimless.detect.result import DetectionResult, DetectionTraces
 from rimless.detect.stream import StreamInput, StreamOutput
 from rimless.detect.thesis import ThesisBackEnd, ThesisFrontEnd, ThesisSettings, static_bounds
@@ -214,16 +216,15 @@ def detect(
         return calibrate([rec], params=params, variant=variant).calibration
 
     if method == "ours":
+        # (scale-free: a calibration, if given, is passed on, and none is fitted for it)
         wheels: list[WheelCalibration] | None = None
         refs: list[float | None] = [None] * len(ids)
-        if calibration is None and not online:
-            calibration = fit(recording)
         if calibration is not None:
             wheels = [calibration.wheels.get(i, WheelCalibration()) for i in ids]
             refs = [calibration.angle_reference(i, recording.source) for i in ids]
         ours = OursCore(params, ids, delta_s=dt, wheels=wheels, angle_references_rad=refs)
         core: OursCore | ThesisBackEnd = ours
-        out = ours.process(block)
+        out = ours.process(block) if online else decide_offline(ours, block)
         delay = 0
     else:
         tube: tuple[np.ndarray, np.ndarray] | None = None

@@ -110,7 +110,7 @@ import numpy as np
 from rimless.detect.calibration import WheelCalibration
 from rimless.detect.phasemap import PhaseMap
 from rimless.detect.probability import LAYER_ERROR, contact_probability
-from rimless.detect.stream import StreamInput, StreamOutput
+from rimless.detect.stream import StreamInput, StreamOutput, concat_outputs
 from rimless.params import Params
 from rimless.signal.median import MAD_TO_SIGMA, track_median
 from rimless.signal.ripple import RippleCanceller
@@ -129,6 +129,7 @@ __all__ = [
     "NEGATIVE_SAMPLES",
     "PRIOR_AIR_MARGIN",
     "OursCore",
+    "decide_offline",
 ]
 
 K_SIGMA = 3.0
@@ -732,3 +733,55 @@ class OursCore:
         m = len(self.motor_ids)
         z = np.zeros((0, m))
         return StreamOutput(z.astype(np.uint8), z, z, z, z)
+
+    def rewind(self) -> None:
+        """Start the recording again with what has been learnt (the air levels, amplitudes,
+        noise, gait-phase maps and the ripple fit): the next row is taken as the recording's
+        first, so no angle is turned between the last row and it (:func:`decide_offline`)."""
+        self.started = [False] * len(self.motor_ids)
+        self._ripple.rewind()
+
+
+def decide_offline(core: OursCore, block: StreamInput) -> StreamOutput:
+    """The offline form of ``ours``: the streaming core over the whole recording, then its
+    warm-up again with what the whole recording taught it.
+
+    Online, until a wheel has turned one spoke period its air level is not known and the
+    warm-up publishes a provisional decision (a prior of contact, wrong for about a quarter of
+    its samples on the benchmark suite). Offline the future is known: the core, having run to
+    the end, is rewound (:meth:`OursCore.rewind`) and fed the warm-up's rows again, and where
+    its gait-phase map, learnt over the whole recording, is usable at the wheel's angle, the
+    map's decision (and probability) replaces the warm-up's. Nothing else changes: every row
+    after a wheel's warm-up, and every wheel whose warm-up never ended, is the online
+    decision, and so are the plot traces. Benchmark suite, driving cases, gain 1 / 0.1 (the
+    online form's 0.899 / 0.847): 0.901 / 0.849; single-wheel fixed-height runs 0.87-0.89 ->
+    0.92-0.93, the lifted rover up to +7 points (development script, 2026-12-14).
+    """
+    n = len(block)
+    m = len(core.motor_ids)
+    warm = np.zeros((n, m), dtype=bool)  # the row was published by the warm-up
+    parts: list[StreamOutput] = []
+    k = 0
+    while k < n and any(core.warm):
+        parts.append(core.process(block.rows(k, k + 1)))
+        warm[k] = core.warm
+        k += 1
+    if k < n:
+        parts.append(core.process(block.rows(k, n)))
+    out = concat_outputs(parts, m)
+    ended = [not w for w in core.warm]
+    rows = np.flatnonzero(warm.any(axis=1))
+    if rows.size == 0 or not any(ended):
+        return out
+    contact = out.contact.copy()
+    probability = out.probability.copy()
+    core.rewind()
+    for k in range(int(rows[-1]) + 1):
+        again = core.process(block.rows(k, k + 1))
+        for i in range(m):
+            if warm[k, i] and ended[i] and core.map.usable(i):
+                contact[k, i] = again.contact[0, i]
+                probability[k, i] = again.probability[0, i]
+    return StreamOutput(
+        contact, probability, out.filtered_current_a, out.free_current_a, out.contact_current_a
+    )

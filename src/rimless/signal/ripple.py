@@ -123,6 +123,7 @@ class RippleCanceller:
         self._sin = [0.0] * m
         self._cos = [0.0] * m
         self._current = [0.0] * m
+        self._first: list[tuple[float, float] | None] = [None] * m  # (wheel, rotor) angle first
         self._turned = [0.0] * m  # rotor angle turned while enabled, rad
         self._q = [0.0] * m  # running median of |dI|
         self._q_count = [0.0] * m
@@ -149,6 +150,16 @@ class RippleCanceller:
         c = self.coefficients_a()
         out: FloatArray = np.hypot(c[:, 0], c[:, 1])
         return out
+
+    def rewind(self) -> None:
+        """Start the recording again with what has been fitted: the next sample of each motor
+        is taken as the one it first saw (same wheel angle), so its rotor angle is that sample's
+        and the ripple is removed with the fit of the whole recording from the start (the
+        offline form of ``ours``). A motor not seen yet is unchanged."""
+        for i, first in enumerate(self._first):
+            if first is not None:
+                self._position[i], self._rotor[i] = first
+                self._valid[i] = False
 
     def _fit(self, i: int) -> tuple[float, float, float] | None:
         # the least-squares (a, b) and their Wald statistic; None if the sums are singular
@@ -214,6 +225,7 @@ class RippleCanceller:
             # the next sample's
             if self._turned[i] == 0.0 and self._q_count[i] == 0.0:
                 self._rotor[i] = ratio * p
+                self._first[i] = (p, self._rotor[i])
             else:
                 self._rotor[i] += ratio * math.remainder(p - self._position[i], _TURN_RAD)
             self._valid[i] = True
