@@ -84,18 +84,26 @@ def _accuracy(rec: Recording, res: DetectionResult) -> float:
     )
 
 
-def test_ours_offline_decides_the_warm_up_again_and_nothing_else() -> None:
-    """Offline, the warm-up's provisional decisions (before a wheel has turned one spoke period,
-    4.2 s at 0.5 rad/s) are replaced where the map learnt over the whole recording is usable:
-    accuracy rises; after the warm-up both forms publish the same."""
-    from rimless.detect import detect
+def test_ours_offline_decides_again_only_what_the_map_did_not_publish() -> None:
+    """Offline, the rows the gait-phase map did not publish online (the warm-up, before a wheel
+    has turned one spoke period, 4.2 s at 0.5 rad/s, and the state machine's) are decided
+    again by the core rewound after the whole recording, where its map is usable: accuracy
+    rises, and every row the map published online is the online decision."""
+    from rimless.detect import decide_offline, detect, stream_input
+    from rimless.detect.ours import LAYER_MAP
     from rimless.sim import simulate
 
+    params = load_params(None)
     for seed in (1, 2, 3):
         rec = simulate("rover-tripod", speed_rad_s=0.5, duration_s=10.0, seed=seed)
-        online = detect(rec, method="ours", online=True)
-        offline = detect(rec, method="ours", online=False)
-        assert _accuracy(rec, offline) >= _accuracy(rec, online) + 0.02
-        late = rec.time_s >= 6.0
-        for m in rec.motor_ids:
-            assert np.array_equal(offline.contact[m][late], online.contact[m][late])
+        block = stream_input(rec)
+        core = OursCore(params, rec.motor_ids, delta_s=1.0 / rec.sample_rate_hz)
+        online = core.process(block)
+        by_map = core.last_layers == LAYER_MAP
+        fresh = OursCore(params, rec.motor_ids, delta_s=1.0 / rec.sample_rate_hz)
+        offline = decide_offline(fresh, block)
+        assert by_map.any()
+        assert np.array_equal(offline.contact[by_map], online.contact[by_map])
+        assert _accuracy(rec, detect(rec, online=False)) >= (
+            _accuracy(rec, detect(rec, online=True)) + 0.02
+        )

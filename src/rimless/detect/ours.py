@@ -110,7 +110,7 @@ import numpy as np
 from rimless.detect.calibration import WheelCalibration
 from rimless.detect.phasemap import PhaseMap
 from rimless.detect.probability import LAYER_ERROR, contact_probability
-from rimless.detect.stream import StreamInput, StreamOutput, concat_outputs
+from rimless.detect.stream import StreamInput, StreamOutput
 from rimless.params import Params
 from rimless.signal.median import MAD_TO_SIGMA, track_median
 from rimless.signal.ripple import RippleCanceller
@@ -125,6 +125,10 @@ __all__ = [
     "FLAT_AIR_ANGLES",
     "FLAT_AIR_STRUCTURE",
     "K_SIGMA",
+    "LAYER_HELD",
+    "LAYER_MACHINE",
+    "LAYER_MAP",
+    "LAYER_WARM_UP",
     "MAX_MEAN",
     "NEGATIVE_SAMPLES",
     "PRIOR_AIR_MARGIN",
@@ -169,6 +173,9 @@ FLAT_AIR_STRUCTURE = 0.15
 """Flat: its fitted variation plus K_SIGMA standard errors below this fraction of the
 structure seen, per quarter period of stretch (a contact curve turns by ~0.3 of its amplitude
 over a quarter period)."""
+LAYER_MACHINE, LAYER_MAP, LAYER_WARM_UP, LAYER_HELD = 0, 1, 2, 3
+"""What published each decision (:attr:`OursCore.last_layers`): the state machine, the gait-phase
+map, the warm-up, or nothing (a disabled drive: the last decision held)."""
 _DIRECTION_DEADBAND_RAD_S = 0.05
 _TURN_RAD = 2.0 * math.pi
 _QSTEP = 0.02  # relative step of the amplitude's quantile tracker (converged: +-2 % per sample)
@@ -254,6 +261,8 @@ class OursCore:
         self._structure = [0.0] * m
         # the motor's ripple at its rotation frequency, removed before anything else
         self._ripple = RippleCanceller(m, gear_ratio=params.drive.gear_ratio)
+        # what published each row of the last process() call (LAYER_*), shape (rows, motors)
+        self.last_layers = np.zeros((0, m), dtype=np.uint8)
 
     def _end_warmup(self, done: np.ndarray) -> None:
         rows = np.asarray(self._warm_buf)
@@ -463,6 +472,7 @@ class OursCore:
         rows = len(block)
         m = len(self.motor_ids)
         contact = np.empty((rows, m), dtype=np.uint8)
+        layers = np.full((rows, m), LAYER_HELD, dtype=np.uint8)
         prob = np.empty((rows, m))
         filt = np.empty((rows, m))
         free = np.empty((rows, m))
@@ -626,11 +636,13 @@ class OursCore:
                     continue
                 zp = self.z_warm[i] if warm[i] else self.z[i]
                 layer = "warm-up" if warm[i] else "machine"
+                layers[k, i] = LAYER_WARM_UP if warm[i] else LAYER_MACHINE
                 residual: float | None = None if warm[i] else ev_y[i]
                 expected: float | None = 0.0 if ev_cross[i] else None
                 if pmap.usable(i):
                     zp = pmap.label(i)
                     layer = "map"
+                    layers[k, i] = LAYER_MAP
                     if not warm[i]:
                         # the probability's evidence: the current against the template
                         tmpl, lvl = pmap.expected(i)
@@ -661,6 +673,7 @@ class OursCore:
                 prob[k, i] = p_i
             self._unlock(dphi)
             contact[k] = self.z_pub
+        self.last_layers = layers
         return StreamOutput(contact, prob, filt, free, cont)
 
     def _unlock(self, dphi: list[float]) -> None:
@@ -743,45 +756,37 @@ class OursCore:
 
 
 def decide_offline(core: OursCore, block: StreamInput) -> StreamOutput:
-    """The offline form of ``ours``: the streaming core over the whole recording, then its
-    warm-up again with what the whole recording taught it.
+    """The offline form of ``ours``: the streaming core over the whole recording, then the
+    recording again with what the whole of it taught the core.
 
-    Online, until a wheel has turned one spoke period its air level is not known and the
-    warm-up publishes a provisional decision (a prior of contact, wrong for about a quarter of
-    its samples on the benchmark suite). Offline the future is known: the core, having run to
-    the end, is rewound (:meth:`OursCore.rewind`) and fed the warm-up's rows again, and where
-    its gait-phase map, learnt over the whole recording, is usable at the wheel's angle, the
-    map's decision (and probability) replaces the warm-up's. Nothing else changes: every row
-    after a wheel's warm-up, and every wheel whose warm-up never ended, is the online
-    decision, and so are the plot traces. Benchmark suite, driving cases, gain 1 / 0.1 (the
-    online form's 0.899 / 0.847): 0.901 / 0.849; single-wheel fixed-height runs 0.87-0.89 ->
-    0.92-0.93, the lifted rover up to +7 points (development script, 2026-12-14).
+    Online, a wheel's gait-phase map is published only where it is known and its fit test has
+    held (:mod:`rimless.detect.phasemap`); elsewhere the warm-up (before the air level is known,
+    a prior of contact) or the state machine publishes. Offline the future is known: the core,
+    having run to the end, is rewound (:meth:`OursCore.rewind`) and fed the recording again, and
+    where the online decision was not the map's but the rewound core's map (learnt over the
+    whole recording, and tested against the current as online) is usable, its decision and
+    probability replace it. Rows the map published online, wheels whose warm-up never ended and
+    the plot traces are the online ones. Benchmark suite, driving cases, gain 1 / 0.1 (the online
+    form 0.899 / 0.847): 0.903 / 0.852, false touchdowns 0.064 / 0.088 -> 0.064 / 0.085, no run
+    worse by more than 0.001 (development script, 2026-12-14).
     """
-    n = len(block)
-    m = len(core.motor_ids)
-    warm = np.zeros((n, m), dtype=bool)  # the row was published by the warm-up
-    parts: list[StreamOutput] = []
-    k = 0
-    while k < n and any(core.warm):
-        parts.append(core.process(block.rows(k, k + 1)))
-        warm[k] = core.warm
-        k += 1
-    if k < n:
-        parts.append(core.process(block.rows(k, n)))
-    out = concat_outputs(parts, m)
-    ended = [not w for w in core.warm]
-    rows = np.flatnonzero(warm.any(axis=1))
-    if rows.size == 0 or not any(ended):
+    out = core.process(block)
+    first = core.last_layers
+    ended = np.array([not w for w in core.warm], dtype=bool)
+    if not ended.any():
         return out
-    contact = out.contact.copy()
-    probability = out.probability.copy()
     core.rewind()
-    for k in range(int(rows[-1]) + 1):
-        again = core.process(block.rows(k, k + 1))
-        for i in range(m):
-            if warm[k, i] and ended[i] and core.map.usable(i):
-                contact[k, i] = again.contact[0, i]
-                probability[k, i] = again.probability[0, i]
+    again = core.process(block)
+    take = (
+        (first != LAYER_MAP)
+        & (first != LAYER_HELD)
+        & (core.last_layers == LAYER_MAP)
+        & ended[None, :]
+    )
     return StreamOutput(
-        contact, probability, out.filtered_current_a, out.free_current_a, out.contact_current_a
+        np.where(take, again.contact, out.contact),
+        np.where(take, again.probability, out.probability),
+        out.filtered_current_a,
+        out.free_current_a,
+        out.contact_current_a,
     )
