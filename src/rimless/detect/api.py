@@ -7,10 +7,11 @@ warm-up (``ThesisSettings.warmup_samples`` moving samples, 1 s at 100 Hz, and on
 turned: :data:`ONLINE_CALIBRATION_S`) and publish no contact before that, then keep adapting
 slowly (:mod:`rimless.detect.adaptive`), while "ours" adapts from its first samples on
 (:mod:`rimless.detect.ours`: scale-free, it needs no calibration and none is fitted for it;
-offline, its warm-up is decided again with what the whole recording taught it,
-:func:`~rimless.detect.ours.decide_offline`). A calibration that does not know this
-recording's angle references (they change at every power-up) gets them estimated the same way
-(offline on the recording, online at the warm-up; the rest of the calibration is then kept).
+offline, what its gait-phase map did not publish online is decided again with what the whole
+recording taught it, :func:`~rimless.detect.ours.decide_offline`). A calibration that does not
+know this recording's angle references (they change at every power-up) gets them estimated the
+same way (offline on the recording, online at the warm-up; the rest of the calibration is then
+kept).
 """
 
 from __future__ import annotations

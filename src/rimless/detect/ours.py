@@ -98,6 +98,10 @@ kept and published. Delay 0: the decision about sample
 ``k`` is published with sample ``k``, and with it a contact probability
 (:mod:`rimless.detect.probability`: the decision as a prior, wrong with the error rate of the
 layer that published it, updated by the sample's residual).
+
+Offline (:func:`decide_offline`) the same core runs twice: over the whole recording, then
+rewound with what it learnt, and where the gait-phase map did not publish the first time but is
+usable the second, its decision is taken.
 """
 
 from __future__ import annotations
@@ -378,8 +382,8 @@ class OursCore:
         window = min([c for c in counts if c > 0], default=1)
         buf = self._warm_buf
         rows = np.asarray(buf[-min(window, self._provisional_rows) :])
-        # the reference and the spread over the whole window, every stride-th row (at most
-        # _PROVISIONAL_S of them, the newest included): the warm-up's own period turned, not
+        # the reference and the spread over the whole window, every stride-th row (no more rows
+        # than _PROVISIONAL_S holds, the newest included): the warm-up's own period turned, not
         # the last seconds (at a slow wheel those are a fraction of a period and the median
         # follows the contact curve; rover-sync at 0.1 and 0.25 rad/s, current gain 0.1, seeds
         # 11-12: 0.858 / 0.870 and 0.932 / 0.973 -> 0.955 / 0.888 and 0.995 / 0.974)
