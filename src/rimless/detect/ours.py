@@ -180,6 +180,7 @@ over a quarter period)."""
 LAYER_MACHINE, LAYER_MAP, LAYER_WARM_UP, LAYER_HELD = 0, 1, 2, 3
 """What published each decision (:attr:`OursCore.last_layers`): the state machine, the gait-phase
 map, the warm-up, or nothing (a disabled drive: the last decision held)."""
+_LAYER_NAMES = ("machine", "map", "warm-up")  # their keys in LAYER_ERROR
 _DIRECTION_DEADBAND_RAD_S = 0.05
 _TURN_RAD = 2.0 * math.pi
 _QSTEP = 0.02  # relative step of the amplitude's quantile tracker (converged: +-2 % per sample)
@@ -639,14 +640,12 @@ class OursCore:
                     prob[k, i] = self.p_pub[i]
                     continue
                 zp = self.z_warm[i] if warm[i] else self.z[i]
-                layer = "warm-up" if warm[i] else "machine"
-                layers[k, i] = LAYER_WARM_UP if warm[i] else LAYER_MACHINE
+                layer = LAYER_WARM_UP if warm[i] else LAYER_MACHINE
                 residual: float | None = None if warm[i] else ev_y[i]
                 expected: float | None = 0.0 if ev_cross[i] else None
                 if pmap.usable(i):
                     zp = pmap.label(i)
-                    layer = "map"
-                    layers[k, i] = LAYER_MAP
+                    layer = LAYER_MAP
                     if not warm[i]:
                         # the probability's evidence: the current against the template
                         tmpl, lvl = pmap.expected(i)
@@ -663,9 +662,10 @@ class OursCore:
                 if dphi[i] <= 0.0 and zones[i] > 0.0 and not warm[i]:
                     zp = 1
                 self.z_pub[i] = zp
+                layers[k, i] = layer
                 p_i = contact_probability(
                     zp,
-                    prior_error=LAYER_ERROR[layer],
+                    prior_error=LAYER_ERROR[_LAYER_NAMES[layer]],
                     residual=residual,
                     band=ev_th[i],
                     amplitude=self.amp[i],
