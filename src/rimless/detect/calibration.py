@@ -529,6 +529,25 @@ def wheel_from_fit(
     )
 
 
+def _final_wheel(
+    params: Params, y: FloatArray, X: FloatArray, *, angle_reference_rad: float
+) -> tuple[WheelCalibration, FloatArray]:
+    """The wheel's calibration from the final fit (:func:`_final_fit`) of ``y`` on the design
+    ``X``, and the design that fit used."""
+    beta, resid, used, coulomb, viscous = _final_fit(y, X)
+    wheel = wheel_from_fit(
+        params,
+        beta,
+        used,
+        y,
+        resid,
+        angle_reference_rad=angle_reference_rad,
+        coulomb_identified=coulomb,
+        viscous_identified=viscous,
+    )
+    return wheel, used
+
+
 def fit_wheel(
     params: Params,
     motor_id: str,
@@ -547,18 +566,9 @@ def fit_wheel(
     seg = _Segment(current_a, position_rad, velocity_rad_s, acceleration_rad_s2, "")
     delta, z = _fit_segment(params, motor_id, seg, variant, params.geometry.spoke_count)
     free, gravity = _design(params, motor_id, seg, delta, variant)
-    beta, resid, X, coulomb, viscous = _final_fit(current_a, np.column_stack([free, gravity * z]))
-    wheel = wheel_from_fit(
-        params,
-        beta,
-        X,
-        current_a,
-        resid,
-        angle_reference_rad=delta,
-        coulomb_identified=coulomb,
-        viscous_identified=viscous,
+    return _final_wheel(
+        params, current_a, np.column_stack([free, gravity * z]), angle_reference_rad=delta
     )
-    return wheel, X
 
 
 def calibrate(
@@ -595,17 +605,7 @@ def calibrate(
             continue
         y = np.concatenate(ys)
         X = np.concatenate(Xs)
-        beta, resid, X, coulomb, viscous = _final_fit(y, X)
-        wheels[mid] = wheel_from_fit(
-            params,
-            beta,
-            X,
-            y,
-            resid,
-            angle_reference_rad=last_ref,
-            coulomb_identified=coulomb,
-            viscous_identified=viscous,
-        )
+        wheels[mid] = _final_wheel(params, y, X, angle_reference_rad=last_ref)[0]
     calibration = Calibration(
         wheels=MappingProxyType(wheels),
         variant=variant,
