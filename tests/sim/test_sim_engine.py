@@ -58,29 +58,41 @@ def test_only_feet_touch_the_ground_with_the_compliance_contact_parameters() -> 
     assert np.all(data.contact.dim[: data.ncon] == 3)
 
 
-def test_foot_loads_are_the_contact_forces_at_each_sample() -> None:
+def _foot_forces(mujoco: Any, model: Any, data: Any, n_wheels: int) -> np.ndarray:
+    # independent of the load sensors: net world force per foot from mj_contactForce
+    ids = PARAMS.rover.wheel_ids
+    net = np.zeros((n_wheels, PARAMS.geometry.spoke_count, 3))
+    f = np.zeros(6)
+    for i in range(data.ncon):
+        con = data.contact[i]
+        mujoco.mj_contactForce(model, data, i, f)
+        world = con.frame.reshape(3, 3).T @ f[:3]
+        for g in con.geom:
+            name = str(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g))
+            if name.startswith("foot_"):
+                _, wheel_id, k = name.split("_")
+                net[ids.index(wheel_id), int(k)] += world
+    return net
+
+
+def test_foot_loads_are_the_mean_contact_forces_over_each_sample(monkeypatch: Any) -> None:
+    # the oracle: the contact forces after every physics step of the recording (MuJoCo's
+    # mj_step wrapped; the settling steps come in one call of several steps each), averaged
+    # over the sample's steps, per foot, then the largest foot's norm
     mujoco = import_mujoco()
     compliance = Compliance()
+    integration = Integration()
     setup = _setup("rover-rough", duration_s=1.5, seed=3, compliance=compliance)
-    n_feet = PARAMS.geometry.spoke_count
-    ids = PARAMS.rover.wheel_ids
-    oracle: list[np.ndarray] = []
+    n_wheels = len(PARAMS.rover.wheel_ids)
+    per_step: list[np.ndarray] = []
+    real_step = mujoco.mj_step
 
-    def frame(model: Any, data: Any, time_s: float) -> None:
-        # independent of the load sensors: net world force per foot from mj_contactForce
-        net = np.zeros((len(ids), n_feet, 3))
-        f = np.zeros(6)
-        for i in range(data.ncon):
-            con = data.contact[i]
-            mujoco.mj_contactForce(model, data, i, f)
-            world = con.frame.reshape(3, 3).T @ f[:3]
-            for g in con.geom:
-                name = str(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g))
-                if name.startswith("foot_"):
-                    _, wheel_id, k = name.split("_")
-                    net[ids.index(wheel_id), int(k)] += world
-        oracle.append(np.linalg.norm(net, axis=2).max(axis=1))
+    def step(model: Any, data: Any, nstep: int = 1) -> None:
+        real_step(model, data, nstep)
+        if nstep == 1:
+            per_step.append(_foot_forces(mujoco, model, data, n_wheels))
 
+    monkeypatch.setattr(mujoco, "mj_step", step)
     true = run_scene(
         PARAMS,
         setup.spec,
@@ -88,13 +100,43 @@ def test_foot_loads_are_the_contact_forces_at_each_sample() -> None:
         initial_angle_rad=setup.initial_angle_rad,
         compliance=compliance,
         tuning=DriveTuning(),
-        integration=Integration(),
+        integration=integration,
         settle_s=0.5,
-        frame_callback=frame,
     )
-    loads = np.array(oracle)
+    nsub = integration.substeps
+    steps = np.array(per_step)
+    assert steps.shape[0] == nsub * true.time_s.size
+    mean = steps.reshape(true.time_s.size, nsub, n_wheels, -1, 3).mean(axis=1)
+    loads = np.linalg.norm(mean, axis=3).max(axis=2)
     assert loads.max() > 20.0  # the feet do carry the rover
     np.testing.assert_allclose(true.foot_load_n, loads, rtol=1e-9, atol=1e-9)
+    # and the end-of-period contact force is not what is recorded (the test can tell them)
+    last = np.linalg.norm(steps[nsub - 1 :: nsub], axis=3).max(axis=2)
+    assert np.abs(last - loads).max() > 1.0
+
+
+def test_the_ground_truth_has_no_one_sample_air_gaps_from_contact_chatter() -> None:
+    # the synchronous gait at 5 rad/s: the feet chatter from one physics step to the next at
+    # each impact; the per-sample truth (mean load over the sample) sees the stance, not the
+    # chatter (an end-of-period reading: 242 one-sample gaps inside the stances, 74 air phases)
+    rec = simulate("rover-sync", speed_rad_s=5.0, duration_s=10.0, seed=3)
+    gaps = 0
+    air_phases = 0
+    for m in rec.motor_ids:
+        contact = rec.ground_truth_contact[m].astype(np.int8)
+        edges = np.diff(contact)
+        starts = np.flatnonzero(edges == -1) + 1
+        ends = np.flatnonzero(edges == 1) + 1
+        for a in starts:
+            later = ends[ends > a]
+            if later.size == 0:
+                continue
+            if later[0] - a == 1:
+                gaps += 1
+            else:
+                air_phases += 1
+    assert air_phases >= 60
+    assert gaps <= 0.1 * air_phases
 
 
 def _longest_run(mask: np.ndarray) -> int:

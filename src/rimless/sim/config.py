@@ -118,7 +118,10 @@ class ContactTruth:
 
     A wheel is in contact when any foot carries a load above ``on_fraction`` of its static
     wheel weight ``m g``; it leaves contact when every foot's load falls below
-    ``off_fraction`` of it (hysteresis against numerical micro-separation).
+    ``off_fraction`` of it (hysteresis against numerical micro-separation). A foot's load is
+    its contact force averaged over the sample's physics steps
+    (:attr:`rimless.sim.engine.TrueSignals.foot_load_n`), not the force of its last step: the
+    contact chatters from one physics step to the next at an impact.
 
     Attributes:
         on_fraction: contact starts above this fraction of the static wheel weight.

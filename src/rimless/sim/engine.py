@@ -1,10 +1,11 @@
 """Running a scene: MuJoCo physics between 100 Hz control steps of the six (or one) drives.
 
-Between two control steps MuJoCo integrates ``substeps`` physics steps in one call (no Python
-per physics step). The fast parts of the drive live in MuJoCo: the position reference is the
-integral of the velocity command (an integrator actuator), position and velocity feedback are
-its affine bias (velocity feedback implicit, so stable at any gain), and the hinge's actuator
-force range is the current limit. The control step (vectorised numpy over all drives) does the
+Between two control steps MuJoCo integrates ``substeps`` physics steps, one call each (the
+foot-load sensors are read at every one of them and averaged over the period). The fast parts
+of the drive live in MuJoCo: the position reference is the integral of the velocity command
+(an integrator actuator), position and velocity feedback are its affine bias (velocity
+feedback implicit, so stable at any gain), and the hinge's actuator force range is the current
+limit. The control step (vectorised numpy over all drives) does the
 rest: the acceleration-limited velocity profile, the integral action, enable and disable, the
 current limit in the direction of power flow, the winding current averaged over the period,
 and the stuck-motor (over-current) protection.
@@ -62,7 +63,12 @@ class TrueSignals:
         velocity_command_rad_s: the drive's profiled velocity command, rad/s.
         enabled: the drive is powered (commanded on and not tripped).
         tripped: the over-current protection has switched the drive off.
-        foot_load_n: (samples, wheels) largest contact force on any foot of the wheel, N.
+        foot_load_n: (samples, wheels) largest contact force on any foot of the wheel, N,
+            averaged over the period's physics steps (the contact's impulse over the period
+            per second, as ``current_a`` is the period's mean current). An instantaneous
+            reading at the period's end sampled the contact's chatter from one physics step to
+            the next: on a synchronous gait at 5 rad/s, 242 one-sample "air" gaps inside the
+            stances of 10 s against 74 real air phases; averaged, 6.
         static_load_n: (wheels,) the static wheel weight the contact threshold refers to, N.
     """
 
@@ -200,8 +206,9 @@ def run_scene(
         bias[a_pos, 1] = -gain[a_pos, 0]
         bias[a_pos, 2] = np.where(on, -kv, -d_hold)
 
-    # the load sensors are only read at the end of a control period: MuJoCo evaluates them in
-    # the last physics step of each period only (they do not act on the physics)
+    # the load sensors (they do not act on the physics) are off while the rover settles, and
+    # read at every physics step of the recording: a sample's foot load is their mean over the
+    # period (TrueSignals.foot_load_n)
     opt = model.opt
     flags_on = int(opt.disableflags)
     flags_off = flags_on | int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
@@ -356,15 +363,15 @@ def run_scene(
         else:
             add(ff, u_int, out=ff)
         out_ff[k] = ff
-        if nsub > 1:
-            opt.disableflags = flags_off
-            step(model, data, nstep=nsub - 1)
-            opt.disableflags = flags_on
-        step(model, data)
+        # one physics step at a time, the load sensors summed over the period (divided by
+        # nsub below): the mean contact force of the sample, as the current is its mean
+        load_k = out_load_raw[k]
+        for _ in range(nsub):
+            step(model, data)
+            add(load_k, sens, out=load_k)
         qpos.take(qadr, out=out_q[k + 1])
         qvel.take(dadr, out=out_w[k + 1])
         out_act[k + 1] = act
-        out_load_raw[k] = sens
         if any_on:
             # stuck-motor protection: instantaneous current (friction aside) over the level
             # while the wheel does not turn (config.DriveTuning.stuck_speed_rad_s)
@@ -404,6 +411,7 @@ def run_scene(
         + visc * N * w_avg
     )
     current = np.where(out_en, tau_m / k_t, 0.0)
+    out_load_raw /= nsub  # (the sums of the period's physics steps above)
     foot_load = np.sqrt((out_load_raw.reshape(n, nw, n_feet, 3) ** 2).sum(axis=3)).max(axis=2)
     rig_load = (
         spec.rig_load_kg if spec.rig_load_kg > 0 else max(params.rover.wheel_load_kg.values())
