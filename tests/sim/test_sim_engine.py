@@ -121,6 +121,7 @@ def test_the_ground_truth_has_no_one_sample_air_gaps_from_contact_chatter() -> N
     # chatter (an end-of-period reading: about three one-sample gaps per air phase; averaged,
     # 0-0.15 per air phase over seeds 1-8, real bounces of a whole sample)
     rec = simulate("rover-sync", speed_rad_s=5.0, duration_s=10.0, seed=3)
+    assert rec.attrs["contact_load"] == "mean over the sample's physics steps"
     gaps = 0
     air_phases = 0
     for m in rec.motor_ids:

@@ -150,6 +150,9 @@ def simulate(
         "foot_timeconst_s": compliance.foot_timeconst_s,
         "contact_on_fraction": truth.on_fraction,
         "contact_off_fraction": truth.off_fraction,
+        # the truth's foot load (TrueSignals.foot_load_n): recordings simulated before
+        # 2026-12-14 took the force of each sample's last physics step and lack this key
+        "contact_load": "mean over the sample's physics steps",
         "samples_dropped": int(true.time_s.shape[0] - keep.shape[0]),
     }
     attrs.update(setup.attrs)
