@@ -57,6 +57,26 @@ def test_ours_warm_up_windows_are_durations_not_sample_counts() -> None:
             assert published.mean() >= 0.95, (seed, m, published.mean())
 
 
+def test_ours_tells_who_carries_the_load_while_a_wheel_is_at_its_lowest() -> None:
+    """A tripod's other group carries the rover while a wheel is in the air (its lowest), so
+    the wheel's flat bottom may be the air below zero; a synchronous gait's wheels all reach
+    their stances' negative ends together, so it never is (at current gain 0.1, as at 1)."""
+    from rimless.detect.api import stream_input
+    from rimless.sim import simulate
+
+    params = load_params(None)
+    for case, seed in (("rover-tripod", 1), ("rover-sync", 2)):
+        for gain in (0.1, 1.0):
+            rec = simulate(case, speed_rad_s=2.0, duration_s=12.0, seed=seed, current_gain=gain)
+            core = OursCore(params, rec.motor_ids, delta_s=0.01)
+            core.process(stream_input(rec))
+            flags = core.map.load_elsewhere
+            if case == "rover-tripod":
+                assert sum(flags) >= 5, (gain, flags)
+            else:
+                assert not any(flags), (gain, flags)
+
+
 def test_ours_warm_up_reference_spans_the_period_turned_at_a_slow_wheel() -> None:
     """A synchronous gait at 0.25 rad/s (a spoke period takes 8 s) and current gain 0.1 is
     published in contact: the warm-up's median over its last 2.56 s alone (a third of the

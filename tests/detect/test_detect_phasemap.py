@@ -365,6 +365,28 @@ def test_phase_map_low_flat_level() -> None:
     assert flat_level(pm.mean[0], np.full(BINS, 0.1), min_bins=0.25 * BINS) is not None
 
 
+def test_phase_map_air_below_zero_where_the_other_wheels_carry_the_load() -> None:
+    # a positive bump on 60 % of the period and the air, at -0.1 (a sensor offset larger than
+    # the friction current), on the rest; the per-sample air level is locked far above it
+    frac = (np.arange(BINS) + 0.5) / BINS
+    bump = np.where(frac < 0.6, -0.1 + np.sin(math.pi * frac / 0.6), -0.1)
+    air = np.abs(frac - 0.8) < 0.15
+    top = np.abs(frac - 0.3) < 0.1
+    alone = _learnt(bump, level=2.0)
+    # nothing says the flat bottom below zero is not a stance's negative end: not the air
+    assert not (alone.labels[0][air] == 0).all()
+    # while the other wheels carry the load at this wheel's lowest (a tripod's other group,
+    # ours._load_share), it is the air
+    shared = PhaseMap(1, N, crossing_margin=3.0)
+    shared.load_elsewhere[0] = True
+    rng = np.random.default_rng(4)
+    k = np.arange(10 * BINS)
+    pos = (k + 0.5) * PERIOD / BINS
+    _run(shared, pos, np.tile(bump, 10) + rng.normal(0.0, 0.02, k.size), 0.02, level=2.0)
+    assert (shared.labels[0][air] == 0).all()
+    assert (shared.labels[0][top] == 1).all()
+
+
 def test_phase_map_says_air_where_its_template_does() -> None:
     # a bump on 60 % of the period, the air on the rest: once known, the map says air at the
     # air bins (decisively: the bump would have shown there) and not at the bump's

@@ -68,7 +68,10 @@ follows the gravity curve (a ramp through the air level). The flat bottom must a
 zero direction-normalised current (in the air the drive supplies the friction torque,
 ``sgn(w) I > 0``; a flat stretch below zero is the load driving the wheel, a stance's negative
 end with the other wheels sharing the load), unless the other wheels' air levels are there too
-(a sensor offset larger than the air current). A wheel without such a bottom (nearly always in
+(a sensor offset larger than the air current); in the map's own classification, also while the
+other wheels carry the load whenever this one is at its lowest (:meth:`OursCore._load_share`: a
+tripod's other group; a synchronous gait's wheels are all low together, at their stances'
+negative ends). A wheel without such a bottom (nearly always in
 contact) takes a flat stretch at the other wheels' median air level
 (:meth:`PhaseMap.flat_level_near`): the air current is friction and offset, the same drive on
 every wheel, and the load does not enter it.
@@ -133,6 +136,7 @@ __all__ = [
     "LAYER_MACHINE",
     "LAYER_MAP",
     "LAYER_WARM_UP",
+    "LOAD_MEMORY_SPOKES",
     "MAX_MEAN",
     "NEGATIVE_SAMPLES",
     "PRIOR_AIR_MARGIN",
@@ -181,6 +185,11 @@ LAYER_MACHINE, LAYER_MAP, LAYER_WARM_UP, LAYER_HELD = 0, 1, 2, 3
 """What published each decision (:attr:`OursCore.last_layers`): the state machine, the gait-phase
 map, the warm-up, or nothing (a disabled drive: the last decision held)."""
 _LAYER_NAMES = ("machine", "map", "warm-up")  # their keys in LAYER_ERROR
+LOAD_MEMORY_SPOKES = 2.0
+"""Memory, spoke periods turned, of whether the other wheels carry the load while a wheel's
+current is at its lowest (:meth:`OursCore._load_share`)."""
+_LOAD_MEAN_S = 0.08  # the currents compared across wheels are averaged over this long, s (so
+# that the largest of the other wheels' is not the largest of their noise)
 _DIRECTION_DEADBAND_RAD_S = 0.05
 _TURN_RAD = 2.0 * math.pi
 _QSTEP = 0.02  # relative step of the amplitude's quantile tracker (converged: +-2 % per sample)
@@ -268,6 +277,13 @@ class OursCore:
         self._ripple = RippleCanceller(m, gear_ratio=params.drive.gear_ratio)
         # what published each row of the last process() call (LAYER_*), shape (rows, motors)
         self.last_layers = np.zeros((0, m), dtype=np.uint8)
+        # whether the other wheels carry the load while a wheel is at its lowest (_load_share)
+        self._load_alpha = min(self.dt / _LOAD_MEAN_S, 1.0)
+        self._load_mean = [0.0] * m
+        self._load_mean_on = [False] * m
+        self._shape: list[tuple[float, float, float] | None] = [None] * m
+        self._carried = [0.0] * m
+        self._carried_on = [False] * m
 
     def _end_warmup(self, done: np.ndarray) -> None:
         rows = np.asarray(self._warm_buf)
@@ -632,6 +648,7 @@ class OursCore:
                 filt[k, i] = d * y + b
                 free[k, i] = b
                 cont[k, i] = b + d * amp
+            self._load_share(x, en, dphi)
             pmap.step(
                 pos, dphi, self.direction, x, sigma, self.amp, level, en, [not w for w in warm]
             )
@@ -680,6 +697,46 @@ class OursCore:
         self.last_layers = layers
         return StreamOutput(contact, prob, filt, free, cont)
 
+    def _load_share(self, x: list[float], en: list[bool], dphi: list[float]) -> None:
+        # one sample: while a wheel's current (averaged over _LOAD_MEAN_S) is in the lower
+        # quartile of its gait-phase template, how far above their templates' medians the
+        # other wheels are, the largest of them in units of their templates' spread, remembered
+        # over LOAD_MEMORY_SPOKES periods turned. Above 0: when this wheel is at its lowest
+        # another carries the load (a tripod's other group), so its flat bottom can be the air
+        # even below zero (a sensor offset larger than the friction current); below 0: every
+        # wheel is at its lowest together, the negative ends of a synchronous gait's stances
+        # (the rover's weight is on some foot at every instant). Benchmark suite, whole runs:
+        # +0.14 to +1.05 on every tripod and rough-ground wheel, -0.01 to -0.54 on every
+        # synchronous one, at current gain 0.1 as at 1.
+        mean = self._load_mean
+        alpha = self._load_alpha
+        for i, e in enumerate(en):
+            if e and dphi[i] > 0.0:
+                if self._load_mean_on[i]:
+                    mean[i] += alpha * (x[i] - mean[i])
+                else:
+                    mean[i] = x[i]
+                    self._load_mean_on[i] = True
+        shape = self._shape
+        for i, sh in enumerate(shape):
+            if sh is None or not en[i] or dphi[i] <= 0.0 or mean[i] > sh[0]:
+                continue
+            best = -math.inf
+            count = 0
+            for j, other in enumerate(shape):
+                if j != i and other is not None and en[j] and other[2] > 0.0:
+                    best = max(best, (mean[j] - other[1]) / other[2])
+                    count += 1
+            if count < 2:
+                continue
+            if self._carried_on[i]:
+                w = min(dphi[i] / (LOAD_MEMORY_SPOKES * self.period), 1.0)
+                self._carried[i] += w * (best - self._carried[i])
+            else:
+                self._carried[i] = best
+                self._carried_on[i] = True
+            self.map.load_elsewhere[i] = self._carried[i] > 0.0
+
     def _unlock(self, dphi: list[float]) -> None:
         # once per spoke period turned (one wheel a tick): a flat bottom of the gait-phase
         # template longer than LOW_FLAT_FRACTION of the period and more than the band below the
@@ -704,6 +761,7 @@ class OursCore:
             return
         i = due
         self.unlock_rad[i] = 0.0
+        self._shape[i] = self.map.shape(i)  # (for _load_share, once per period turned)
         d = self.direction[i]
         th = BAND_FRACTION * self.amp[i]
         # the flat bottom must be above zero (friction), or above the band below the median

@@ -524,6 +524,10 @@ class PhaseMap:
         self._pace = [0.0] * (2 * motors)
         self._pace_w = [0.0] * (2 * motors)
         self._step_rad = [0.0] * motors
+        # whether the other wheels carry the load while wheel i's current is at its lowest
+        # (set by the caller, rimless.detect.ours): its flat bottom may then be the air below
+        # zero (low_flat_level's floor)
+        self.load_elsewhere = [False] * motors
 
     def bin_of(self, position_rad: np.ndarray) -> np.ndarray:
         """Bin index of each wheel's encoder angle."""
@@ -585,6 +589,17 @@ class PhaseMap:
         if got is None:
             return None
         return low_flat_level(*got, min_bins=min_fraction * self.bins, floor=floor)
+
+    def shape(self, i: int) -> tuple[float, float, float] | None:
+        """Wheel ``i``'s template as classified: its lower quartile, its median and its
+        spread (the ``AMPLITUDE_QUANTILE``-like 0.9 quantile of its distance from the median);
+        None while it is not known."""
+        got = self._classified(i)
+        if got is None:
+            return None
+        t = got[0]
+        low, mid = (float(v) for v in np.quantile(t, [0.25, 0.5]))
+        return low, mid, float(np.quantile(np.abs(t - mid), 0.9))
 
     def flat_level_near(
         self, i: int, *, level: float, min_fraction: float = PEER_FLAT_FRACTION
@@ -830,7 +845,11 @@ class PhaseMap:
                 flat = flat_level(t, th, min_bins=FLAT_FAR_SPAN * self.bins)
             if flat is None:
                 # a flat bottom at zero or above: the air of a contact bump without a negative end
-                flat = low_flat_level(t, th, min_bins=LOW_FLAT_FRACTION * self.bins)
+                # (below zero too while the other wheels carry the load when this one is at its
+                # lowest: a sensor offset larger than the friction current, not a stance's
+                # negative end, which a synchronous gait's wheels all reach together)
+                floor = -math.inf if self.load_elsewhere[i] else 0.0
+                flat = low_flat_level(t, th, min_bins=LOW_FLAT_FRACTION * self.bins, floor=floor)
             alt = _median(t) if flat is None else flat
             lab2 = self._classify(t - alt, th, direction, scale, transfer)
             n_air2 = self.bins - int(np.count_nonzero(lab2))
