@@ -705,9 +705,9 @@ class OursCore:
         # another carries the load (a tripod's other group), so its flat bottom can be the air
         # even below zero (a sensor offset larger than the friction current); below 0: every
         # wheel is at its lowest together, the negative ends of a synchronous gait's stances
-        # (the rover's weight is on some foot at every instant). Benchmark suite, whole runs:
-        # +0.14 to +1.05 on every tripod and rough-ground wheel, -0.01 to -0.54 on every
-        # synchronous one, at current gain 0.1 as at 1.
+        # (the rover's weight is on some foot at every instant). Over whole runs of the
+        # benchmark and generalization suites: +0.14 to +1.05 on every tripod and rough-ground
+        # wheel, -0.01 to -0.54 on every synchronous one, at every current gain.
         mean = self._load_mean
         alpha = self._load_alpha
         for i, e in enumerate(en):

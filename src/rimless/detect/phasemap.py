@@ -592,8 +592,8 @@ class PhaseMap:
 
     def shape(self, i: int) -> tuple[float, float, float] | None:
         """Wheel ``i``'s template as classified: its lower quartile, its median and its
-        spread (the ``AMPLITUDE_QUANTILE``-like 0.9 quantile of its distance from the median);
-        None while it is not known."""
+        spread (the 0.9 quantile of its distance from the median); None while it is not
+        known."""
         got = self._classified(i)
         if got is None:
             return None
