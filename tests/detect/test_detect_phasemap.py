@@ -321,7 +321,7 @@ def test_phase_map_air_found_when_level_locked_off() -> None:
     assert (lab[late][(z[late] == 1) & (np.abs(frac[late] - 0.3) < 0.1)] == 1).all()
 
 
-def _learnt(cur_of_frac: np.ndarray, *, level: float) -> PhaseMap:
+def _learnt(cur_of_frac: np.ndarray, *, level: float, load_elsewhere: bool = False) -> PhaseMap:
     # one wheel, one sample per bin for ten spoke periods, noise 0.02
     spc = BINS
     rng = np.random.default_rng(4)
@@ -329,6 +329,7 @@ def _learnt(cur_of_frac: np.ndarray, *, level: float) -> PhaseMap:
     pos = (k + 0.5) * PERIOD / spc
     cur = np.tile(cur_of_frac, 10) + rng.normal(0.0, 0.02, k.size)
     pm = PhaseMap(1, N, crossing_margin=3.0)
+    pm.load_elsewhere[0] = load_elsewhere
     _run(pm, pos, cur, sigma=0.02, level=level)
     return pm
 
@@ -377,12 +378,7 @@ def test_phase_map_air_below_zero_where_the_other_wheels_carry_the_load() -> Non
     assert not (alone.labels[0][air] == 0).all()
     # while the other wheels carry the load at this wheel's lowest (a tripod's other group,
     # ours._load_share), it is the air
-    shared = PhaseMap(1, N, crossing_margin=3.0)
-    shared.load_elsewhere[0] = True
-    rng = np.random.default_rng(4)
-    k = np.arange(10 * BINS)
-    pos = (k + 0.5) * PERIOD / BINS
-    _run(shared, pos, np.tile(bump, 10) + rng.normal(0.0, 0.02, k.size), 0.02, level=2.0)
+    shared = _learnt(bump, level=2.0, load_elsewhere=True)
     assert (shared.labels[0][air] == 0).all()
     assert (shared.labels[0][top] == 1).all()
 
