@@ -58,3 +58,16 @@ def test_bad_calibration_is_one_line_error(
     code = main(["detect", str(rec_path), "--calibration", str(bad), "-o", str(tmp_path / "x.h5")])
     assert code == 2
     assert "bad.toml" in capsys.readouterr().err
+
+
+def test_an_output_of_unknown_format_fails_before_reading_the_recording(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # the recording does not exist: the output's error comes first, so no detection ran
+    code = main(["detect", str(tmp_path / "missing.h5"), "-o", str(tmp_path / "out.txt")])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "out.txt" in err
+    assert "missing.h5" not in err
+    assert "--format" not in err  # detect has no such option
+    assert not (tmp_path / "out.txt").exists()

@@ -108,6 +108,7 @@ def test_convert_errors_exit_2_without_traceback(
     assert main(["convert", str(tmp_path / "f.h5"), "-o", str(tmp_path / "y.h5")]) == 2
     assert "propose-mapping" in capsys.readouterr().err
     assert main(["convert", str(tmp_path / "in.h5"), "-o", str(tmp_path / "z.xyz")]) == 2
+    assert "--format" in capsys.readouterr().err  # convert has one
     assert main(["inspect", str(tmp_path / "nope.h5")]) == 2
     assert not (tmp_path / "x.h5").exists()
     assert not (tmp_path / "y.h5").exists()

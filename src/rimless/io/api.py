@@ -67,8 +67,8 @@ def detect_format(path: str | os.PathLike[str], *, format: str | None = None) ->
     if p.is_dir():
         return "rosbag2"
     raise RimlessError(
-        f"{p}: cannot tell the format from the suffix {p.suffix!r}; use .h5, .csv, .mcap, .db3, "
-        "a rosbag2 directory, or give the format (--format)"
+        f"{p}: cannot tell the format from the suffix {p.suffix!r}; use .h5, .csv, .mcap, .db3 "
+        "or a rosbag2 directory"
     )
 
 

@@ -40,10 +40,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Read the input, optionally regularize, write the output(s)."""
-    from rimless.errors import OutputExistsError
+    from rimless.errors import OutputExistsError, RimlessError
     from rimless.io import detect_format, read_recording, regularize, write_recording
 
-    fmt = detect_format(args.output, format=args.format)
+    try:
+        fmt = detect_format(args.output, format=args.format)
+    except RimlessError as exc:
+        raise RimlessError(f"{exc}, or pass --format") from None
     if args.output.exists() and not args.force:
         raise OutputExistsError(f"{args.output}: exists; pass --force to overwrite it")
     rec = read_recording(args.input, mapping=args.mapping)

@@ -48,10 +48,11 @@ def run(args: argparse.Namespace) -> int:
     from rimless.params import load_params
 
     try:
-        from rimless.io import read_recording, write_contacts
+        from rimless.io import detect_format, read_recording, write_contacts
     except ImportError as exc:  # pragma: no cover - io is part of the package
         raise RimlessError(f"rimless.io is not available: {exc}") from None
     out = Path(args.output)
+    detect_format(out)  # an output it cannot write fails before the detection runs
     if out.exists() and not args.force:
         raise RimlessError(f"{out}: exists; pass --force to overwrite it")
     params = load_params(args.params)
