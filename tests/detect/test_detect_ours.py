@@ -108,8 +108,10 @@ def test_ours_offline_decides_again_only_what_the_map_did_not_publish() -> None:
     """Offline, the rows the gait-phase map did not publish online (the warm-up, before a wheel
     has turned one spoke period, 4.2 s at 0.5 rad/s, and the state machine's) are decided
     again by the core rewound after the whole recording, where its map is usable: accuracy
-    rises, and every row the map published online is the online decision."""
-    from rimless.detect import decide_offline, detect, stream_input
+    rises, every row the map published online is the online decision there, and the edge
+    refinement after it moves rows only within its window of an edge."""
+    from rimless.detect import decide_again, decide_offline, detect, stream_input
+    from rimless.detect.edges import EDGE_WINDOW_S
     from rimless.detect.ours import LAYER_MAP
     from rimless.sim import simulate
 
@@ -120,10 +122,20 @@ def test_ours_offline_decides_again_only_what_the_map_did_not_publish() -> None:
         core = OursCore(params, rec.motor_ids, delta_s=1.0 / rec.sample_rate_hz)
         online = core.process(block)
         by_map = core.last_layers == LAYER_MAP
-        fresh = OursCore(params, rec.motor_ids, delta_s=1.0 / rec.sample_rate_hz)
-        offline = decide_offline(fresh, block)
+        again = decide_again(OursCore(params, rec.motor_ids, delta_s=core.dt), block)
         assert by_map.any()
-        assert np.array_equal(offline.contact[by_map], online.contact[by_map])
+        assert np.array_equal(again.contact[by_map], online.contact[by_map])
+        offline = decide_offline(OursCore(params, rec.motor_ids, delta_s=core.dt), block)
+        window = round(EDGE_WINDOW_S * rec.sample_rate_hz)
+        for i in range(len(rec.motor_ids)):
+            edges = np.flatnonzero(np.diff(again.contact[:, i].astype(int))) + 1
+            moved = np.flatnonzero(offline.contact[:, i] != again.contact[:, i])
+            if moved.size:
+                assert edges.size
+                near = np.abs(moved[:, None] - edges[None, :]).min(axis=1)
+                assert near.max() <= window
+            p = offline.probability[moved, i]
+            assert np.all(np.where(offline.contact[moved, i] == 1, p >= 0.5, p <= 0.5))
         assert _accuracy(rec, detect(rec, online=False)) >= (
             _accuracy(rec, detect(rec, online=True)) + 0.02
         )

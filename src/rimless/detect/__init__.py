@@ -21,8 +21,9 @@ from rimless.detect.calibration import (
     load_calibration,
     save_calibration,
 )
+from rimless.detect.edges import refine_edges, snap_edges
 from rimless.detect.modelterms import gravity_shape, spoke_deviation_rad
-from rimless.detect.ours import OursCore, decide_offline
+from rimless.detect.ours import OursCore, decide_again, decide_offline
 from rimless.detect.phasemap import PhaseMap, classify_template, flat_level
 from rimless.detect.result import DetectionResult, DetectionTraces
 from rimless.detect.shortcontact import ShortContactFilter, short_contact_filter
@@ -58,14 +59,17 @@ __all__ = [
     "calibrate",
     "calibrated_currents",
     "classify_template",
+    "decide_again",
     "decide_offline",
     "detect",
     "flat_level",
     "gravity_shape",
     "load_calibration",
     "recording_head",
+    "refine_edges",
     "save_calibration",
     "short_contact_filter",
+    "snap_edges",
     "spoke_deviation_rad",
     "stream_input",
     "thesis_front_end",

@@ -104,7 +104,8 @@ layer that published it, updated by the sample's residual).
 
 Offline (:func:`decide_offline`) the same core runs twice: over the whole recording, then
 rewound with what it learnt, and where the gait-phase map did not publish the first time but is
-usable the second, its decision is taken.
+usable the second, its decision is taken (:func:`decide_again`); then each stance edge is moved
+to where the current around it places it (:mod:`rimless.detect.edges`).
 """
 
 from __future__ import annotations
@@ -115,6 +116,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from rimless.detect.calibration import WheelCalibration
+from rimless.detect.edges import refine_edges
 from rimless.detect.phasemap import PhaseMap
 from rimless.detect.probability import LAYER_ERROR, contact_probability
 from rimless.detect.stream import StreamInput, StreamOutput
@@ -141,6 +143,7 @@ __all__ = [
     "NEGATIVE_SAMPLES",
     "PRIOR_AIR_MARGIN",
     "OursCore",
+    "decide_again",
     "decide_offline",
 ]
 
@@ -817,9 +820,9 @@ class OursCore:
         self._ripple.rewind()
 
 
-def decide_offline(core: OursCore, block: StreamInput) -> StreamOutput:
-    """The offline form of ``ours``: the streaming core over the whole recording, then the
-    recording again with what the whole of it taught the core.
+def decide_again(core: OursCore, block: StreamInput) -> StreamOutput:
+    """The streaming core over the whole recording, then the recording again with what the
+    whole of it taught the core (the first step of :func:`decide_offline`).
 
     Online, a wheel's gait-phase map is published only where it is known and its fit test has
     held (:mod:`rimless.detect.phasemap`); elsewhere the warm-up (before the air level is known,
@@ -848,6 +851,41 @@ def decide_offline(core: OursCore, block: StreamInput) -> StreamOutput:
     return StreamOutput(
         np.where(take, again.contact, out.contact),
         np.where(take, again.probability, out.probability),
+        out.filtered_current_a,
+        out.free_current_a,
+        out.contact_current_a,
+    )
+
+
+def decide_offline(core: OursCore, block: StreamInput) -> StreamOutput:
+    """The offline form of ``ours``: :func:`decide_again`, then each wheel's stance edges
+    refined by the current around them (:func:`rimless.detect.edges.refine_edges`: within
+    ``EDGE_WINDOW_S`` of an edge, where the current's noise allows).
+
+    A moved sample's probability is mirrored to the side of its new decision (``p`` or
+    ``1 - p``, whichever agrees with it). The plot traces are :func:`decide_again`'s.
+    """
+    out = decide_again(core, block)
+    contact = out.contact.copy()
+    probability = out.probability.copy()
+    for i in range(contact.shape[1]):
+        refined = refine_edges(
+            block.current_a[:, i],
+            block.velocity_rad_s[:, i],
+            contact[:, i],
+            block.enabled[:, i],
+            sample_rate_hz=1.0 / core.dt,
+            deadband_rad_s=_DIRECTION_DEADBAND_RAD_S,
+        )
+        p = probability[:, i]
+        moved = refined != contact[:, i]
+        probability[:, i] = np.where(
+            moved, np.where(refined == 1, np.maximum(p, 1.0 - p), np.minimum(p, 1.0 - p)), p
+        )
+        contact[:, i] = refined
+    return StreamOutput(
+        contact,
+        probability,
         out.filtered_current_a,
         out.free_current_a,
         out.contact_current_a,
