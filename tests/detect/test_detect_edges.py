@@ -51,6 +51,22 @@ def test_a_window_stops_short_of_the_neighbouring_phase() -> None:
     assert np.array_equal(out[22:30], np.ones(8, dtype=np.uint8))
 
 
+def test_a_stance_without_load_goes_and_an_air_phase_stays() -> None:
+    """A three-sample stance without load is removed, and load in the air before it does not
+    keep it; a three-sample air phase with load on both sides keeps its first and last sample."""
+    z = _stance(40, 10, 13)
+    out = snap_edges(np.zeros(40), z, threshold=0.1, window_samples=5)
+    assert not out.any()
+    early = np.zeros(40)
+    early[7] = 1.0
+    out = snap_edges(early, z, threshold=0.1, window_samples=5)
+    assert not out[8:].any()
+    z = _stance(40, 5, 20) | _stance(40, 23, 35)
+    out = snap_edges(np.ones(40), z, threshold=0.1, window_samples=5)
+    assert out[22] == 0
+    assert np.array_equal(out[5:22], np.ones(17, dtype=np.uint8))
+
+
 def _wheel(seed: int, *, noise: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     # a wheel at 2 rad/s whose stances (40 samples in 60) end with a current that lags by
     # three samples; the published decision ends each stance at the load's end

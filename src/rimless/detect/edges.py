@@ -10,8 +10,9 @@ moved to where the current says it is, within :data:`EDGE_WINDOW_S` of it:
 - a touchdown (0 -> 1 at ``k``) to the first sample of the window that is above the air level
   by more than the threshold (if none is, it stays).
 
-A window never reaches into the neighbouring stance or air phase (it ends before the next
-touchdown, or starts after the previous liftoff). The residual is ``sgn(w) (I - b)``, ``b``
+A window stays within the stance and the air phase on either side of its edge. A stance that
+shows no load within its window is removed; an air phase is never closed (its first and last
+samples stay air). The residual is ``sgn(w) (I - b)``, ``b``
 the median current over the sequence's air samples turning in the same direction, averaged
 over :data:`EDGE_SMOOTHING_SAMPLES` centred samples; the threshold is
 :data:`EDGE_THRESHOLD_FRACTION` of its :data:`EDGE_AMPLITUDE_QUANTILE` quantile over the
@@ -20,8 +21,9 @@ noise (the scaled median absolute deviation over the air samples), the current c
 an edge to that precision, and the sequence is returned as it is.
 
 Measured on the benchmark suite's driving cases, ``ours`` offline, gain 1 / 0.1 (development
-script, 2026-12-14): accuracy 0.916 / 0.868 -> 0.927 / 0.868 (gain 0.1 unchanged: its noise
-fails the resolution test on every wheel); see ``docs/detection.md``.
+script, 2026-12-14): accuracy 0.916 / 0.868 -> 0.927 / 0.868, false touchdowns at gain 1
+0.068 -> 0.058 (gain 0.1 unchanged: its noise fails the resolution test on every wheel); see
+``docs/detection.md``.
 """
 
 from __future__ import annotations
@@ -84,9 +86,10 @@ def snap_edges(
     loaded = np.abs(r) > threshold
     pushed = r > threshold
     for k in liftoffs.tolist():
-        after = touchdowns[np.searchsorted(touchdowns, k) :]
-        stop = min(k + w, int(after[0]) - 1 if after.size else n)
-        start = max(k - w, 1)
+        at = int(np.searchsorted(touchdowns, k))
+        # within the stance and the air after it (whose last sample is kept)
+        start = max(k - w, int(touchdowns[at - 1]) if at else 0)
+        stop = min(k + w, int(touchdowns[at]) - 1 if at < touchdowns.size else n)
         if stop <= start:
             continue
         hits = np.flatnonzero(loaded[start:stop])
@@ -95,16 +98,21 @@ def snap_edges(
             out[k:j] = 1
         else:
             out[j:k] = 0
-    # (the touchdowns' windows start after the liftoffs as moved, so no air phase is closed)
-    liftoffs = np.flatnonzero(np.diff(out.astype(np.int8)) == -1) + 1
+    # (then the touchdowns of the stances left, their windows bounded by the liftoffs as moved)
+    step = np.diff(out.astype(np.int8))
+    liftoffs = np.flatnonzero(step == -1) + 1
+    touchdowns = np.flatnonzero(step == 1) + 1
     for k in touchdowns.tolist():
-        before = liftoffs[: np.searchsorted(liftoffs, k)]
-        start = max(k - w, int(before[-1]) + 1 if before.size else 1)
-        stop = min(k + w, n)
+        at = int(np.searchsorted(liftoffs, k))
+        # within the air before it (whose first sample is kept) and the stance
+        start = max(k - w, int(liftoffs[at - 1]) + 1 if at else 0)
+        end = int(liftoffs[at]) if at < liftoffs.size else n
+        stop = min(k + w, end)
         if stop <= start:
             continue
         hits = np.flatnonzero(pushed[start:stop])
-        j = start + int(hits[0]) if hits.size else k
+        # (no push at all in a stance the window spans: it is removed)
+        j = start + int(hits[0]) if hits.size else (end if stop == end else k)
         if j < k:
             out[j:k] = 1
         else:
