@@ -376,11 +376,15 @@ def flat_level(template: np.ndarray, threshold: np.ndarray, *, min_bins: float) 
     its level is the median of the template over the run. None if no run is long enough (a
     gait without air, e.g. synchronous).
     """
-    run = _flat_run(template, threshold, min_bins=min_bins)
-    return None if run is None else _median(template[run])
+    return _flat_level(template, _longest_flat_run(template, threshold), min_bins=min_bins)
 
 
-def _flat_run(template: np.ndarray, threshold: np.ndarray, *, min_bins: float) -> np.ndarray | None:
+def _flat_level(template: np.ndarray, run: np.ndarray, *, min_bins: float) -> float | None:
+    # flat_level, given the template's longest flat run (_longest_flat_run)
+    return None if run.size <= min_bins else _median(template[run])
+
+
+def _longest_flat_run(template: np.ndarray, threshold: np.ndarray) -> np.ndarray:
     # the bins of the longest circular run within threshold of one bin's value (flat_level)
     b = int(template.size)
     inside = np.abs(template[None, :] - template[:, None]) <= threshold[None, :]
@@ -390,8 +394,6 @@ def _flat_run(template: np.ndarray, threshold: np.ndarray, *, min_bins: float) -
     run = count - reset
     end = np.unravel_index(int(np.argmax(run)), run.shape)
     length = min(int(run[end]), b)
-    if length <= min_bins:
-        return None
     stop = int(end[1]) + 1
     idx: np.ndarray = np.arange(stop - length, stop) % b
     return idx
@@ -413,8 +415,16 @@ def low_flat_level(
     the air below zero). The air phases of a wheel that leaves the ground sit there; a wheel
     that never leaves it follows the gravity curve and has no long flat bottom. None otherwise.
     """
-    run = _flat_run(template, threshold, min_bins=min_bins)
-    if run is None:
+    return _low_flat_level(
+        template, threshold, _longest_flat_run(template, threshold), min_bins=min_bins, floor=floor
+    )
+
+
+def _low_flat_level(
+    template: np.ndarray, threshold: np.ndarray, run: np.ndarray, *, min_bins: float, floor: float
+) -> float | None:
+    # low_flat_level, given the template's longest flat run (_longest_flat_run)
+    if run.size <= min_bins:
         return None
     flat = _median(template[run])
     band = _median(threshold)
@@ -504,6 +514,9 @@ class PhaseMap:
         self._th = [[0.0] * bins for _ in range(2 * motors)]
         self._smoothed = [[0.0] * bins for _ in range(2 * motors)]
         self._th_fit = [[0.0] * bins for _ in range(2 * motors)]
+        # the longest flat run of each slot's classified template, once asked for (None: not
+        # yet; it changes only when the template is classified again)
+        self._flat_runs: list[np.ndarray | None] = [None] * (2 * motors)
         # templates per wheel and direction of rotation (slot 2 i forwards, 2 i + 1 backwards)
         self._slot = [2 * i for i in range(motors)]
         self._labels = [[0] * bins for _ in range(motors)]
@@ -588,7 +601,18 @@ class PhaseMap:
         got = self._classified(i)
         if got is None:
             return None
-        return low_flat_level(*got, min_bins=min_fraction * self.bins, floor=floor)
+        t, th = got
+        run = self._flat_run(self._slot[i], t, th)
+        return _low_flat_level(t, th, run, min_bins=min_fraction * self.bins, floor=floor)
+
+    def _flat_run(self, slot: int, t: np.ndarray, th: np.ndarray) -> np.ndarray:
+        # the longest flat run of slot's classified template t (band th), computed once per
+        # classification
+        run = self._flat_runs[slot]
+        if run is None:
+            run = _longest_flat_run(t, th)
+            self._flat_runs[slot] = run
+        return run
 
     def shape(self, i: int) -> tuple[float, float, float] | None:
         """Wheel ``i``'s template as classified: its lower quartile, its median and its
@@ -806,6 +830,7 @@ class PhaseMap:
         self._smoothed[slot] = t.tolist()
         th = np.maximum((MAP_K_SIGMA * noise_factor) * se, band)
         self._th[slot] = th.tolist()
+        self._flat_runs[slot] = None
         # the fit test's band: the template's own noise band at the [1, 2, 1] / 4 smoothing,
         # whatever smoothing the classification needed (a wider one narrows the band, and the
         # test would alarm on the noise it smooths away)
@@ -835,21 +860,29 @@ class PhaseMap:
             # at the air level)
             # (longer than a contact curve can stay in the band where it is widest)
             band_th = _median(th)
-            flat = flat_level(t, th, min_bins=scale * float(th.max()))
+            flat = _flat_level(t, self._flat_run(slot, t, th), min_bins=scale * float(th.max()))
             if flat is not None and abs(flat - level) > band_th:
                 flat = None
             if flat is None:
                 # a flat stretch longer than a stance's half from the foot upright to liftoff
                 # can be (pi / n, half the spoke period) is the air wherever its level is: the
                 # per-sample level is then locked off the air (it follows the decisions)
-                flat = flat_level(t, th, min_bins=FLAT_FAR_SPAN * self.bins)
+                flat = _flat_level(
+                    t, self._flat_run(slot, t, th), min_bins=FLAT_FAR_SPAN * self.bins
+                )
             if flat is None:
                 # a flat bottom at zero or above: the air of a contact bump without a negative end
                 # (below zero too while the other wheels carry the load when this one is at its
                 # lowest: a sensor offset larger than the friction current, not a stance's
                 # negative end, which a synchronous gait's wheels all reach together)
                 floor = -math.inf if self.load_elsewhere[i] else 0.0
-                flat = low_flat_level(t, th, min_bins=LOW_FLAT_FRACTION * self.bins, floor=floor)
+                flat = _low_flat_level(
+                    t,
+                    th,
+                    self._flat_run(slot, t, th),
+                    min_bins=LOW_FLAT_FRACTION * self.bins,
+                    floor=floor,
+                )
             alt = _median(t) if flat is None else flat
             lab2 = self._classify(t - alt, th, direction, scale, transfer)
             n_air2 = self.bins - int(np.count_nonzero(lab2))
