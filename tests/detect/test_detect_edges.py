@@ -53,7 +53,7 @@ def test_a_window_stops_short_of_the_neighbouring_phase() -> None:
 
 def test_a_stance_without_load_goes_and_an_air_phase_stays() -> None:
     """A three-sample stance without load is removed, and load in the air before it does not
-    keep it; a three-sample air phase with load on both sides keeps its first and last sample."""
+    keep it; a three-sample air phase with load on both sides keeps one sample of air."""
     z = _stance(40, 10, 13)
     out = snap_edges(np.zeros(40), z, threshold=0.1, window_samples=5)
     assert not out.any()

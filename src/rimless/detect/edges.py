@@ -11,8 +11,8 @@ moved to where the current says it is, within :data:`EDGE_WINDOW_S` of it:
   by more than the threshold (if none is, it stays).
 
 A window stays within the stance and the air phase on either side of its edge. A stance that
-shows no load within its window is removed; an air phase is never closed (its first and last
-samples stay air). The residual is ``sgn(w) (I - b)``, ``b``
+shows no load within its window is removed; an air phase is never closed (at least one of its
+samples stays air). The residual is ``sgn(w) (I - b)``, ``b``
 the median current over the sequence's air samples turning in the same direction, averaged
 over :data:`EDGE_SMOOTHING_SAMPLES` centred samples; the threshold is
 :data:`EDGE_THRESHOLD_FRACTION` of its :data:`EDGE_AMPLITUDE_QUANTILE` quantile over the
