@@ -6,6 +6,8 @@ import numpy as np
 
 from rimless.detect.edges import EDGE_WINDOW_S, refine_edges, snap_edges
 
+_DEADBAND = 0.05  # rad/s, as ours' state machine
+
 
 def _stance(n: int, start: int, stop: int) -> np.ndarray:
     z = np.zeros(n, dtype=np.uint8)
@@ -85,25 +87,36 @@ def _wheel(seed: int, *, noise: float) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
 def test_refine_edges_follows_the_lagging_current_where_the_noise_allows() -> None:
     current, velocity, contact, enabled = _wheel(0, noise=0.01)
-    out = refine_edges(current, velocity, contact, enabled, sample_rate_hz=100.0)
+    out = refine_edges(
+        current, velocity, contact, enabled, sample_rate_hz=100.0, deadband_rad_s=_DEADBAND
+    )
     liftoffs = np.flatnonzero(np.diff(out.astype(int)) == -1) + 1
     assert liftoffs.size
     assert np.all(liftoffs % 60 > 40)  # held past the load's end while the current lags
     assert np.all(liftoffs % 60 <= 40 + round(EDGE_WINDOW_S * 100.0))
     noisy = _wheel(0, noise=0.5)
-    kept = refine_edges(*noisy[:3], noisy[3], sample_rate_hz=100.0)
+    kept = refine_edges(*noisy[:3], noisy[3], sample_rate_hz=100.0, deadband_rad_s=_DEADBAND)
     assert np.array_equal(kept, noisy[2])  # the threshold is not resolvable: nothing moves
 
 
 def test_refine_edges_is_invariant_to_scale_offset_and_direction() -> None:
     current, velocity, contact, enabled = _wheel(1, noise=0.02)
-    base = refine_edges(current, velocity, contact, enabled, sample_rate_hz=100.0)
+    base = refine_edges(
+        current, velocity, contact, enabled, sample_rate_hz=100.0, deadband_rad_s=_DEADBAND
+    )
     assert not np.array_equal(base, contact)
     scaled = refine_edges(
-        0.125 * current - 0.0625, velocity, contact, enabled, sample_rate_hz=100.0
+        0.125 * current - 0.0625,
+        velocity,
+        contact,
+        enabled,
+        sample_rate_hz=100.0,
+        deadband_rad_s=_DEADBAND,
     )
     assert np.array_equal(scaled, base)
-    reverse = refine_edges(-current, -velocity, contact, enabled, sample_rate_hz=100.0)
+    reverse = refine_edges(
+        -current, -velocity, contact, enabled, sample_rate_hz=100.0, deadband_rad_s=_DEADBAND
+    )
     assert np.array_equal(reverse, base)
 
 
@@ -111,9 +124,16 @@ def test_refine_edges_keeps_disabled_samples_and_short_sequences() -> None:
     current, velocity, contact, enabled = _wheel(2, noise=0.01)
     enabled = enabled.copy()
     enabled[400:500] = False
-    out = refine_edges(current, velocity, contact, enabled, sample_rate_hz=100.0)
+    out = refine_edges(
+        current, velocity, contact, enabled, sample_rate_hz=100.0, deadband_rad_s=_DEADBAND
+    )
     assert np.array_equal(out[400:500], contact[400:500])
     short = refine_edges(
-        current[:30], velocity[:30], contact[:30], enabled[:30], sample_rate_hz=100.0
+        current[:30],
+        velocity[:30],
+        contact[:30],
+        enabled[:30],
+        sample_rate_hz=100.0,
+        deadband_rad_s=_DEADBAND,
     )
     assert np.array_equal(short, contact[:30])

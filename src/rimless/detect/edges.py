@@ -37,7 +37,6 @@ from rimless._typing import ArrayLike, UInt8Array
 from rimless.signal.median import MAD_TO_SIGMA
 
 __all__ = [
-    "DIRECTION_DEADBAND_RAD_S",
     "EDGE_AMPLITUDE_QUANTILE",
     "EDGE_MIN_RESOLUTION",
     "EDGE_SMOOTHING_SAMPLES",
@@ -59,9 +58,6 @@ EDGE_MIN_RESOLUTION = 2.0
 """The threshold must be at least this many noise standard deviations, else nothing moves."""
 EDGE_SMOOTHING_SAMPLES = 3
 """Centred moving average of the residual, samples."""
-DIRECTION_DEADBAND_RAD_S = 0.05
-"""Default speed below which the direction of rotation is held, rad/s (the state machine's,
-:mod:`rimless.detect.ours`, passes its own)."""
 _MIN_SAMPLES = 50  # fewest air and contact samples to take the statistics from
 
 
@@ -127,14 +123,15 @@ def refine_edges(
     enabled: ArrayLike,
     *,
     sample_rate_hz: float,
-    deadband_rad_s: float = DIRECTION_DEADBAND_RAD_S,
+    deadband_rad_s: float,
 ) -> UInt8Array:
     """One wheel's offline contact sequence with its edges refined by its current.
 
     ``current`` in any scale and offset (the statistics are the sequence's own), the wheel's
     ``velocity_rad_s`` (its sign is the direction of rotation), the 0/1 ``contact`` and the
     ``enabled`` flags (disabled samples keep their decision and give no statistics); below
-    ``deadband_rad_s`` the direction of rotation is held and no air level is taken. Returns
+    ``deadband_rad_s`` (rad/s; :mod:`rimless.detect.ours` passes its state machine's) the
+    direction of rotation is held and no air level is taken. Returns
     ``contact`` unchanged where the statistics are missing or the noise is too large (module
     docstring).
     """
