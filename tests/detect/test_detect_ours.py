@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from rimless.detect import DetectionResult, OursCore, StreamInput
+from rimless.detect.ours import LAYER_MACHINE
 from rimless.params import load_params
 from rimless.recording import Recording
 
@@ -91,6 +92,36 @@ def test_ours_warm_up_reference_spans_the_period_turned_at_a_slow_wheel() -> Non
             seen = rec.observable(m)
             assert rec.ground_truth_contact[m][seen].mean() > 0.99
             assert res.contact[m][seen].mean() >= 0.96, (seed, m, res.contact[m][seen].mean())
+
+
+def test_ours_holds_a_stance_whose_current_comes_back_into_the_band_briefly() -> None:
+    """The state machine's liftoff from below waits ``LIFTOFF_CONFIRM_S``: a stance whose
+    current is back at the air level for 30 ms between two stretches of its negative end (the
+    load moving between wheels on rough ground) stays contact. With the liftoff on the second
+    sample in the band it was published air there, and the stance went on with a false
+    touchdown (noise seeds 0-11, every one). The real liftoff is published within 60 ms."""
+    params = load_params(None)
+    rate, speed, air = 100.0, 1.0, 0.05
+    segments = [
+        np.full(300, air),  # the warm-up, in the air
+        np.linspace(air + 0.6, air - 0.3, 150),  # touchdown; the gravity curve falls past upright
+        np.full(20, air - 0.3),  # the stance's negative end
+        np.full(3, air),  # back at the air level for 30 ms
+        np.full(20, air - 0.3),  # below again: the same stance
+        np.full(100, air),  # liftoff
+    ]
+    ends = np.cumsum([s.size for s in segments])
+    cur = np.concatenate(segments) + np.random.default_rng(3).normal(0.0, 0.005, ends[-1])
+    n = cur.size
+    pos = speed * np.arange(n) / rate
+    block = StreamInput(cur[:, None], pos[:, None], np.full((n, 1), speed), np.ones((n, 1), bool))
+    core = OursCore(params, ["01"], delta_s=1.0 / rate)
+    contact = core.process(block).contact[:, 0]
+    assert (core.last_layers[ends[0] :, 0] == LAYER_MACHINE).all()  # the machine publishes
+    assert contact[ends[0] : ends[4]].all()
+    liftoff = ends[4] + int(np.argmin(contact[ends[4] :]))
+    assert contact[liftoff:].sum() == 0
+    assert 0 < liftoff - ends[4] <= 6
 
 
 def _accuracy(rec: Recording, res: DetectionResult) -> float:

@@ -22,9 +22,10 @@ The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
   standstill a free wheel's current falls from the air level to the sensor's offset);
 - contact -> free, only while the wheel turns (a standing wheel's holding current settles
   into the band as the speed loop's integrator unwinds), when ``y`` enters the band from below
-  and is still in it on the next sample
-  (liftoff; a spoke transfer passes through the band within a sample and goes on above: the
-  wheel stays in contact), or stays in the band, entered from
+  and stays in it for ``LIFTOFF_CONFIRM_S`` (liftoff; a spoke transfer passes through the band
+  within a sample and goes on above: the wheel stays in contact; on rough ground a stance's
+  current comes back into the band for a few samples as the load moves between wheels, and a
+  gap published there ends in a false touchdown), or stays in the band, entered from
   above, for longer than ``CROSSING_MARGIN`` (``PRIOR_AIR_MARGIN`` where the gait-phase
   template says air at the angle) times the angle the band needs to be crossed (the
   foot upright: the state is kept while the two hypotheses coincide): the smaller of the
@@ -138,6 +139,7 @@ __all__ = [
     "LAYER_MACHINE",
     "LAYER_MAP",
     "LAYER_WARM_UP",
+    "LIFTOFF_CONFIRM_S",
     "LOAD_MEMORY_SPOKES",
     "MAX_MEAN",
     "NEGATIVE_SAMPLES",
@@ -180,6 +182,18 @@ FLAT_AIR_ANGLES = (0.25, 0.125, 0.0625)
 """Warm-up: a flat stretch of one of these fractions of the spoke period turned (the last
 samples) is the air; the shorter ones catch the air phases of slow wheels (the sixteenth: the
 generalization suite's tripods at 0.25 and 0.5 rad/s 0.922 / 0.951 -> 0.933 / 0.953)."""
+LIFTOFF_CONFIRM_S = 0.03
+"""A liftoff from below (the current back from the stance's negative end into the band) is taken
+once the current has been back in the band this long, s (at 100 Hz: four samples in a row;
+before 2026-12-22, two). A shorter stay is a stance whose load moves between the wheels, not
+an air phase: 30 ms is the shortest loss of contact that is one (a foot bouncing, two spokes
+handing the load over are shorter; :data:`rimless.evaluate.DEFAULT_MIN_AIR_S` counts touchdowns
+after that much air). Benchmark driving cases (MuJoCo 4.2.0), gain 1 / 0.1: accuracy 0.912 /
+0.863 -> 0.913 / 0.864, false touchdowns per true one 0.073 / 0.086 -> 0.064 / 0.087,
+touchdown recall 0.927 / 0.864 -> 0.922 / 0.869; generalization 0.921 -> 0.922 (false
+touchdowns 0.049 -> 0.043); 60 fresh simulator runs 0.880 -> 0.881 (0.108 -> 0.102); no run
+more than 0.003 worse. 20 ms: 0.912 / 0.864, false touchdowns 0.068 / 0.083; 50 ms: 0.913 / 0.866,
+touchdown recall at gain 1 0.915."""
 FLAT_AIR_STRUCTURE = 0.15
 """Flat: its fitted variation plus K_SIGMA standard errors below this fraction of the
 structure seen, per quarter period of stretch (a contact curve turns by ~0.3 of its amplitude
@@ -257,7 +271,9 @@ class OursCore:
         self.descent_rad = [math.inf] * m  # that angle when the band was entered from above
         self.neg_count = [0.0] * m
         self.low = [0.0] * m
-        self.fb_prev = [False] * m
+        self.from_below_run = [0] * m  # samples in a row back in the band from below
+        # ... that make a liftoff (LIFTOFF_CONFIRM_S after the first, at least the second)
+        self._lift_samples = max(1 + round(LIFTOFF_CONFIRM_S / self.dt), 2)
         self.buf = [[0.0] * MAX_MEAN for _ in range(m)]  # newest first
         self.pos_prev = [0.0] * m
         self.cur_prev = [0.0] * m
@@ -599,9 +615,11 @@ class OursCore:
                 # test keeps it from being published, the stay is the air after one crossing)
                 margin = PRIOR_AIR_MARGIN if pmap.says_air(i) else CROSSING_MARGIN
                 timeout = margin * min(2.0 * th / slope, 2.0 * descent)
-                # (a liftoff from below only on the second sample in the band: a spoke
-                # transfer passes through the band within one sample and goes on above)
-                lift_below = from_below and self.fb_prev[i]
+                # (a liftoff from below only after LIFTOFF_CONFIRM_S in the band: a spoke
+                # transfer passes through it within one sample and goes on above, a stance's
+                # load shared back and forth leaves it again within a few)
+                below_run = self.from_below_run[i] + 1 if from_below else 0
+                lift_below = below_run >= self._lift_samples
                 # free -> contact
                 # (below the band counts only while the wheel turns: at a standstill a free
                 # wheel needs neither friction nor inertia torque, and its current falls from
@@ -634,7 +652,7 @@ class OursCore:
                     self.high_rad[i] = high_rad
                     self.descent_rad[i] = descent
                     self.neg_count[i] = neg
-                    self.fb_prev[i] = from_below
+                    self.from_below_run[i] = below_run
                     if lift_below:
                         self.low[i] = 0.0
                     elif not in_band:
