@@ -272,7 +272,7 @@ class OursCore:
         self.neg_count = [0.0] * m
         self.low = [0.0] * m
         self.from_below_run = [0] * m  # samples in a row back in the band from below
-        # ... that make a liftoff (LIFTOFF_CONFIRM_S after the first, at least the second)
+        # the run that is a liftoff: LIFTOFF_CONFIRM_S after its first sample, at least two
         self._lift_samples = max(1 + round(LIFTOFF_CONFIRM_S / self.dt), 2)
         self.buf = [[0.0] * MAX_MEAN for _ in range(m)]  # newest first
         self.pos_prev = [0.0] * m
