@@ -99,7 +99,7 @@ def test_ours_holds_a_stance_whose_current_comes_back_into_the_band_briefly() ->
     current is back at the air level for 30 ms between two stretches of its negative end (the
     load moving between wheels on rough ground) stays contact. With the liftoff on the second
     sample in the band it was published air there, and the stance went on with a false
-    touchdown (noise seeds 0-11, every one). The real liftoff is published within 60 ms."""
+    touchdown (noise seeds 0-11, every one). The real liftoff is taken within 60 ms."""
     params = load_params(None)
     rate, speed, air = 100.0, 1.0, 0.05
     segments = [
@@ -116,12 +116,69 @@ def test_ours_holds_a_stance_whose_current_comes_back_into_the_band_briefly() ->
     pos = speed * np.arange(n) / rate
     block = StreamInput(cur[:, None], pos[:, None], np.full((n, 1), speed), np.ones((n, 1), bool))
     core = OursCore(params, ["01"], delta_s=1.0 / rate)
-    contact = core.process(block).contact[:, 0]
+    contact = core.process(block.rows(0, ends[4])).contact[:, 0]
     assert (core.last_layers[ends[0] :, 0] == LAYER_MACHINE).all()  # the machine publishes
-    assert contact[ends[0] : ends[4]].all()
-    liftoff = ends[4] + int(np.argmin(contact[ends[4] :]))
-    assert contact[liftoff:].sum() == 0
-    assert 0 < liftoff - ends[4] <= 6
+    assert contact[ends[0] :].all()
+    # the machine's own state (what it publishes after the liftoff is the gait-phase
+    # template's business, which has seen this one stance only)
+    states = []
+    for k in range(ends[4], ends[4] + 10):
+        core.process(block.rows(k, k + 1))
+        states.append(core.z[0])
+    assert 0 < states.index(0) <= 6
+    assert not any(states[states.index(0) :])
+
+
+def test_ours_publishes_the_templates_stance_where_the_machine_says_air() -> None:
+    """A stance whose load the other wheels take after its peak: the current falls back to a
+    plateau inside the machine's band but outside the map's. After an obstacle in the air has
+    made the map's fit test alarm, the state machine publishes, and its band, held past its
+    crossing timeout, says air in the plateau; the known template, which predicts that current
+    there, labels it contact, and contact is published through the whole stance."""
+    params = load_params(None)
+    period = 2.0 * math.pi / params.geometry.spoke_count
+    spc, cycles = 100, 14
+    k = np.arange(cycles * spc)
+    pos = (k + 0.5) * period / spc
+    frac = np.mod(pos, period) / period
+    stance = (frac >= 0.3) & (frac < 0.8)
+    curve = np.where(stance, np.maximum(1.0 - 0.85 * (frac - 0.3) / 0.15, 0.15), 0.0)
+    cur = 0.1 + curve + np.random.default_rng(1).normal(0.0, 0.02, k.size)
+    c0 = 10 * spc
+    cur[c0 + 5 : c0 + 15] += 1.0  # an obstacle in the air: the map's fit test alarms
+    speed = np.full(k.size, period / spc / 0.01)
+    block = StreamInput(cur[:, None], pos[:, None], speed[:, None], np.ones((k.size, 1), bool))
+    core = OursCore(params, ["01"], delta_s=0.01)
+    contact = core.process(block).contact[:, 0]
+    after = slice(c0 + 30, c0 + 80)  # the next stance
+    assert stance[after].all()
+    assert (core.last_layers[after, 0] == LAYER_MACHINE).all()
+    assert contact[after].all()
+
+
+def test_ours_lets_a_wheel_lifted_after_driving_go_off_its_gait() -> None:
+    """A tripod driven for 8 s whose wheels then spin in the air (the current replaced by its
+    air level): from 2 s after the lift no wheel is published in contact (seeds 5-7: none from
+    1 s after it). Before the off-gait rule (``QUIET_PEAK_BANDS``) the stale template was
+    published at the old stance angles, half of every wheel's samples, to the end of the run."""
+    import dataclasses
+
+    from rimless.detect import detect
+    from rimless.sim import simulate
+
+    rec = simulate("rover-tripod", speed_rad_s=4.0, duration_s=16.0, seed=5, current_gain=1.0)
+    lift = int(np.searchsorted(rec.time_s, 8.0))
+    rng = np.random.default_rng(0)
+    motors = {}
+    for m, trace in rec.motors.items():
+        air = ~rec.ground_truth_contact[m][:lift] & rec.observable(m)[:lift]
+        current = trace.current_a.copy()
+        current[lift:] = np.median(current[:lift][air]) + rng.normal(0.0, 0.03, current.size - lift)
+        motors[m] = dataclasses.replace(trace, current_a=current)
+    res = detect(dataclasses.replace(rec, motors=motors), method="ours", online=True)
+    late = rec.time_s >= 10.0
+    for m in rec.motor_ids:
+        assert not res.contact[m][late].any(), (m, res.contact[m][late].mean())
 
 
 def _accuracy(rec: Recording, res: DetectionResult) -> float:

@@ -238,6 +238,64 @@ def test_phase_map_lifted_wheel_alarms() -> None:
     assert not rel[first_stance + 5]
 
 
+def test_phase_map_says_contact_where_its_template_predicts_the_current() -> None:
+    # ours publishes contact where the state machine says air but the known template labels
+    # the angle contact and predicts the current; a lifted wheel's current at the air level
+    # contradicts the stance bins of its template (in the first spoke period after the lift:
+    # then the bins take the air current into their variance, and ours' off-gait rule has to)
+    spc = BINS
+    pos, z, cur = _gait(7, spc, noise=0.02, seed=3)
+    k = 5 * spc
+    lifted = cur.copy()
+    lifted[k:] = 0.2 + np.random.default_rng(4).normal(0.0, 0.02, lifted.size - k)
+    edges = np.flatnonzero(np.diff(z.astype(int)) != 0) + 1
+    for current, stays in ((cur, True), (lifted, False)):
+        pm = PhaseMap(1, N, crossing_margin=3.0)
+        says = np.zeros(pos.size, dtype=bool)
+        for i in range(pos.size):
+            _run_step(pm, pos, current, i, sigma=0.02)
+            says[i] = pm.says_contact(0, k_sigma=3.0)
+        late = np.arange(k, pos.size)
+        # never in the air (but within a sample of a transition, as the map's labels)
+        near = np.min(np.abs(late[:, None] - edges[None, :]), axis=1) <= 1
+        assert not says[late[(z[late] == 0) & ~near]].any()
+        if stays:
+            assert says[late[z[late] == 1]].mean() > 0.9
+        else:  # where the stance's current is far from the air level
+            first = np.arange(k, k + spc)
+            frac = np.mod(pos[first], PERIOD) / PERIOD
+            loaded = first[(z[first] == 1) & (np.abs(1.0 - 1.6 * (frac - 0.15) / 0.5) > 0.5)]
+            assert loaded.size > 10
+            assert not says[loaded].any()
+
+
+def test_phase_map_forget_scales_the_memory_not_the_template() -> None:
+    pos, _, cur = _gait(4, BINS, noise=0.02, seed=6)
+    pm = PhaseMap(1, N, crossing_margin=3.0)
+    for i in range(pos.size):
+        _run_step(pm, pos, cur, i, sigma=0.02)
+    weight, mean = pm.weight, pm.mean
+    pm.forget(0, 0.5)
+    np.testing.assert_allclose(pm.weight, 0.5 * weight)
+    np.testing.assert_array_equal(pm.mean, mean)
+
+
+def _run_step(pm: PhaseMap, pos: np.ndarray, cur: np.ndarray, i: int, *, sigma: float) -> None:
+    one = np.ones(1)
+    dphi = abs(pos[i] - pos[i - 1]) if i else 0.0
+    pm.step(
+        pos[i : i + 1],
+        np.array([dphi]),
+        one,
+        cur[i : i + 1],
+        np.array([sigma]),
+        one,
+        np.array([0.2]),
+        np.ones(1, dtype=bool),
+        np.ones(1, dtype=bool),
+    )
+
+
 def test_phase_map_standstill_changes_nothing() -> None:
     spc = BINS
     pos, _, cur = _gait(5, spc, noise=0.02, seed=5)

@@ -53,10 +53,17 @@ and tested against every new sample; while it predicts the current, its label at
 angle is published where it is decisive (contact bins; air bins where a standing spoke would
 have shown), so transitions follow the learnt angles with no measurement latency; elsewhere, and
 whenever the fit test has alarmed within the last spoke period (a lifted wheel, an obstacle,
-irregular ground, a reversal), the state machine above is published. A template with no
-structure beyond its own noise is a wheel in the air. Where the map is published, the state
-machine adopts its decision, and the air level ``b`` follows the current wherever the map says
-air (so neither can lock off the air while the machine is held in contact).
+irregular ground, a reversal), the state machine above is published, except where it says air
+while the known template labels the angle contact and predicts the current (within
+``K_SIGMA`` of the fit test's spread): contact is published there (on rough ground the
+machine's air inside a learnt stance is more often a stance whose load the other wheels took).
+A template with no structure beyond its own noise is a wheel in the air. Where the map is
+published, the state machine adopts its decision, and the air level ``b`` follows the current
+wherever the map says air (so neither can lock off the air while the machine is held in
+contact). A wheel whose residual stays in the band for a spoke period turned while its template
+expects a stance beyond ``QUIET_PEAK_BANDS`` bands is off its gait (lifted or hanging free after
+driving): the template's contact is not published, and its memory is scaled by
+``QUIET_FORGET`` once per such period, until the residual leaves the band again.
 
 Unlocking the air level: ``b`` only follows the current in published air inside the band, so a
 level set too high (the warm-up period was all contact, e.g. a positive contact bump without a
@@ -144,6 +151,8 @@ __all__ = [
     "MAX_MEAN",
     "NEGATIVE_SAMPLES",
     "PRIOR_AIR_MARGIN",
+    "QUIET_FORGET",
+    "QUIET_PEAK_BANDS",
     "OursCore",
     "decide_again",
     "decide_offline",
@@ -198,6 +207,22 @@ FLAT_AIR_STRUCTURE = 0.15
 """Flat: its fitted variation plus K_SIGMA standard errors below this fraction of the
 structure seen, per quarter period of stretch (a contact curve turns by ~0.3 of its amplitude
 over a quarter period)."""
+QUIET_PEAK_BANDS = 2.0
+"""A wheel is off its gait when its residual has stayed inside the band for a spoke period
+turned while its gait-phase template's largest excursion from the air level (its stance's
+peak) is more than this many band half-widths: a stance of that gait would have left the band.
+Its template's contact labels are then not published, until the residual leaves the band again.
+A tripod lifted after driving (4 rad/s, the current after 8-10 s replaced by its air level) was
+published in contact at the old stance angles for half its samples from 2 s after the lift to
+the end of the run, as the template's bins took the air current into their variance and the fit
+test stopped alarming; now for none from 1 s after it (``tests/detect/test_detect_ours.py``). A
+template whose stances stay within twice the band (a wheel held at a fixed height, its foot
+brushing the ground) expects nothing the band would show: with one band, bench22 at gain 0.1
+fell 0.853 -> 0.737."""
+QUIET_FORGET = 0.5
+"""Once per spoke period turned off its gait, the wheel's template memory is scaled by this, so
+that it relearns the current (its forgetting of 16 spoke periods would keep the old stances'
+labels for tens of periods, and publish them again once they sink under twice the band)."""
 LAYER_MACHINE, LAYER_MAP, LAYER_WARM_UP, LAYER_HELD = 0, 1, 2, 3
 """What published each decision (:attr:`OursCore.last_layers`): the state machine, the gait-phase
 map, the warm-up, or nothing (a disabled drive: the last decision held)."""
@@ -272,6 +297,8 @@ class OursCore:
         self.neg_count = [0.0] * m
         self.low = [0.0] * m
         self.from_below_run = [0] * m  # samples in a row back in the band from below
+        self.quiet_rad = [0.0] * m  # angle turned since the residual was last out of the band
+        self._quiet_forgotten = [0] * m  # spoke periods of it the template was forgotten for
         # the run that is a liftoff: LIFTOFF_CONFIRM_S after its first sample, at least two
         self._lift_samples = max(1 + round(LIFTOFF_CONFIRM_S / self.dt), 2)
         self.buf = [[0.0] * MAX_MEAN for _ in range(m)]  # newest first
@@ -590,6 +617,11 @@ class OursCore:
                 th = max(K_SIGMA * sg / math.sqrt(ell), BAND_FRACTION * amp)
                 zone = 1.0 if y > th else (-1.0 if y < -th else 0.0)
                 zones[i] = zone
+                if e and zone != 0.0:
+                    self.quiet_rad[i] = 0.0
+                    self._quiet_forgotten[i] = 0
+                elif e:
+                    self.quiet_rad[i] += dp
                 z = self.z[i]
                 low = self.low[i]
                 # contact -> free
@@ -681,7 +713,21 @@ class OursCore:
                 layer = LAYER_WARM_UP if warm[i] else LAYER_MACHINE
                 residual: float | None = None if warm[i] else ev_y[i]
                 expected: float | None = 0.0 if ev_cross[i] else None
-                if pmap.usable(i):
+                # off its gait: the residual has stayed in the band for a spoke period turned
+                # although the template expects a stance that leaves it (a wheel lifted or
+                # hanging free after driving); the template's contact is not published, and
+                # once per such period its memory is scaled by QUIET_FORGET, so it relearns
+                # (until the residual leaves the band again, however far the relearning
+                # template's stances have shrunk)
+                off_gait = (
+                    not warm[i]
+                    and self.quiet_rad[i] >= self.period
+                    and (self._quiet_forgotten[i] > 0 or pmap.peak[i] > QUIET_PEAK_BANDS * ev_th[i])
+                )
+                if off_gait and self.quiet_rad[i] >= (self._quiet_forgotten[i] + 1) * self.period:
+                    self._quiet_forgotten[i] += 1
+                    pmap.forget(i, QUIET_FORGET)
+                if pmap.usable(i) and not (off_gait and pmap.label(i) == 1):
                     zp = pmap.label(i)
                     layer = LAYER_MAP
                     if not warm[i]:
@@ -696,6 +742,20 @@ class OursCore:
                         if zp == 0 and not followed[i] and dphi[i] > 0.0:
                             b = self.b[i]
                             self.b[i] = b + min(dphi[i] / a_b_rad, 1.0) * (cur[i] - b)
+                elif (
+                    zp == 0
+                    and not warm[i]
+                    and not off_gait
+                    and pmap.says_contact(i, k_sigma=K_SIGMA)
+                ):
+                    # the machine publishes (the map's fit test alarmed within the last spoke
+                    # period, or the pace is off the template's) but the known template labels
+                    # this angle contact and predicts the current: a stance is expected here,
+                    # and the machine's air is more often a stance whose load the other wheels
+                    # took than the air (rough ground); not where the current contradicts the
+                    # template (a wheel lifted off a gait whose template still holds its
+                    # stances); the machine keeps its own state
+                    zp = 1
                 # a stalled or jammed wheel (not turning, current above the band): contact
                 if dphi[i] <= 0.0 and zones[i] > 0.0 and not warm[i]:
                     zp = 1

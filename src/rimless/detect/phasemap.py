@@ -541,6 +541,11 @@ class PhaseMap:
         # (set by the caller, rimless.detect.ours): its flat bottom may then be the air below
         # zero (low_flat_level's floor)
         self.load_elsewhere = [False] * motors
+        # each template's largest excursion from its air level, as last classified
+        self.peak = [0.0] * motors
+        # the last tested sample's squared error against the template (no offset removed), in
+        # units of the fit test's variance
+        self._error_z2 = [math.inf] * motors
 
     def bin_of(self, position_rad: np.ndarray) -> np.ndarray:
         """Bin index of each wheel's encoder angle."""
@@ -650,6 +655,18 @@ class PhaseMap:
             and self._step_rad[i] <= PACE_FACTOR * self._pace[self._slot[i]]
         )
 
+    def says_contact(self, i: int, *, k_sigma: float) -> bool:
+        """Whether wheel ``i``'s template, once known, labels its angle of the last step contact
+        (always decisive) and predicted the last sample tested within ``k_sigma`` of the fit
+        test's standard deviation (the template itself, no drift of the air level taken off:
+        a lifted wheel's current at the air level contradicts the stances its template holds),
+        whether or not the fit test lets the map be published."""
+        return (
+            self._known[i]
+            and self._labels[i][self._bin_prev[i]] == 1
+            and self._error_z2[i] <= k_sigma * k_sigma
+        )
+
     def says_air(self, i: int) -> bool:
         """Whether wheel ``i``'s template, once known, labels its angle of the last step air,
         decisively, whether or not the fit test lets the map be published."""
@@ -730,6 +747,7 @@ class PhaseMap:
             s2 = max(var_x * (1.0 + var_t) + th * th, 1e-300)
             # a slow common offset (drift of the air level) is not a contradiction of the map
             e = xi - self._mu[slot][b_cur]
+            self._error_z2[i] = e * e / s2  # (without that offset: says_contact)
             off = self._offset[i]
             off += min(d / (OFFSET_SPOKES * period), 1.0) * (e - off)
             self._offset[i] = off
@@ -771,6 +789,14 @@ class PhaseMap:
         if due_wheel >= 0:  # one wheel a tick
             j = due_wheel
             self.refresh(j, float(direction[j]), float(sigma[j]), float(amp[j]), float(level[j]))
+
+    def forget(self, i: int, factor: float) -> None:
+        """Scale the memory of wheel ``i``'s template (of its current direction) by ``factor``:
+        every bin's weight, its means and variances kept, so the next samples weigh that much
+        more against what was learnt (a wheel off its gait, :mod:`rimless.detect.ours`)."""
+        slot = self._slot[i]
+        self._w[slot] = [w * factor for w in self._w[slot]]
+        self._w2[slot] = [w * factor * factor for w in self._w2[slot]]
 
     def _learn(self, slot: int, j: int, wt: float, x: float, turned: float) -> None:
         # exponentially forgotten weighted mean and variance (West 1979) of bin j, forgetting
@@ -899,6 +925,7 @@ class PhaseMap:
         # an air label is decisive where a standing spoke would have shown: the band is narrow
         # against the template's own amplitude, or the template has no structure at all
         a_t = float(np.abs(t - level).max())
+        self.peak[i] = a_t
         self._decisive[i] = ((lab == 1) | (th <= AIR_FRACTION * a_t)).tolist()
         self._labels[i] = lab.tolist()
         self._known[i] = True
