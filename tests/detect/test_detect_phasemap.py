@@ -155,25 +155,30 @@ def _run(
     lab = np.zeros(pos.size, dtype=np.uint8)
     dec = np.zeros(pos.size, dtype=bool)
     rel = np.zeros(pos.size, dtype=bool)
-    one = np.ones(1)
-    prev = pos[0]
     for i in range(pos.size):
-        dphi = abs(pos[i] - prev)
-        prev = pos[i]
-        pm.step(
-            pos[i : i + 1],
-            np.array([dphi]),
-            one,
-            cur[i : i + 1],
-            np.array([sigma]),
-            one,  # contact amplitude 1
-            np.array([level]),  # air level
-            np.ones(1, dtype=bool),
-            np.ones(1, dtype=bool),
-        )
+        _run_step(pm, pos, cur, i, sigma=sigma, level=level)
         a, b = pm.predict()
         lab[i], dec[i], rel[i] = a[0], b[0], pm.reliable[0]
     return lab, dec, rel
+
+
+def _run_step(
+    pm: PhaseMap, pos: np.ndarray, cur: np.ndarray, i: int, *, sigma: float, level: float = 0.2
+) -> None:
+    # sample i of one wheel turning forwards: contact amplitude 1, the air level `level`
+    one = np.ones(1)
+    dphi = abs(pos[i] - pos[i - 1]) if i else 0.0
+    pm.step(
+        pos[i : i + 1],
+        np.array([dphi]),
+        one,
+        cur[i : i + 1],
+        np.array([sigma]),
+        one,
+        np.array([level]),
+        np.ones(1, dtype=bool),
+        np.ones(1, dtype=bool),
+    )
 
 
 def test_phase_map_predicts_learnt_transitions() -> None:
@@ -223,14 +228,20 @@ def test_phase_map_never_learnt_has_no_weight() -> None:
     assert not dec1.any()
 
 
+def _lifted_gait(cycles: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+    # the gait (96 samples per spoke period), and the same with the wheel lifted after 5
+    # periods (current at the air level); the lift's sample index last
+    pos, z, cur = _gait(cycles, BINS, noise=0.02, seed=3)
+    k = 5 * BINS
+    lifted = cur.copy()
+    lifted[k:] = 0.2 + np.random.default_rng(4).normal(0.0, 0.02, lifted.size - k)
+    return pos, z, cur, lifted, k
+
+
 def test_phase_map_lifted_wheel_alarms() -> None:
     # the map has learnt a stance; the wheel is lifted (current at the air level): the fit test
     # rejects the map within a few samples of the first stance bin it contradicts
-    spc = BINS
-    pos, z, cur = _gait(6, spc, noise=0.02, seed=3)
-    k = 5 * spc
-    lifted = cur.copy()
-    lifted[k:] = 0.2 + np.random.default_rng(4).normal(0.0, 0.02, lifted.size - k)
+    pos, z, _, lifted, k = _lifted_gait(6)
     pm = PhaseMap(1, N, crossing_margin=3.0)
     _, _, rel = _run(pm, pos, lifted, sigma=0.02)
     assert rel[k - 1]
@@ -244,10 +255,7 @@ def test_phase_map_says_contact_where_its_template_predicts_the_current() -> Non
     # contradicts the stance bins of its template (in the first spoke period after the lift:
     # then the bins take the air current into their variance, and ours' off-gait rule has to)
     spc = BINS
-    pos, z, cur = _gait(7, spc, noise=0.02, seed=3)
-    k = 5 * spc
-    lifted = cur.copy()
-    lifted[k:] = 0.2 + np.random.default_rng(4).normal(0.0, 0.02, lifted.size - k)
+    pos, z, cur, lifted, k = _lifted_gait(7)
     edges = np.flatnonzero(np.diff(z.astype(int)) != 0) + 1
     for current, stays in ((cur, True), (lifted, False)):
         pm = PhaseMap(1, N, crossing_margin=3.0)
@@ -278,22 +286,6 @@ def test_phase_map_forget_scales_the_memory_not_the_template() -> None:
     pm.forget(0, 0.5)
     np.testing.assert_allclose(pm.weight, 0.5 * weight)
     np.testing.assert_array_equal(pm.mean, mean)
-
-
-def _run_step(pm: PhaseMap, pos: np.ndarray, cur: np.ndarray, i: int, *, sigma: float) -> None:
-    one = np.ones(1)
-    dphi = abs(pos[i] - pos[i - 1]) if i else 0.0
-    pm.step(
-        pos[i : i + 1],
-        np.array([dphi]),
-        one,
-        cur[i : i + 1],
-        np.array([sigma]),
-        one,
-        np.array([0.2]),
-        np.ones(1, dtype=bool),
-        np.ones(1, dtype=bool),
-    )
 
 
 def test_phase_map_standstill_changes_nothing() -> None:

@@ -874,6 +874,7 @@ class PhaseMap:
             self._known[i] = True
             self._level[i] = _median(t)
             self._level_ok[i] = True
+            self.peak[i] = 0.0  # (no stance expected)
             return
         lab = self._classify(t - level, th, direction, scale, transfer)
         n_air = self.bins - int(np.count_nonzero(lab))
