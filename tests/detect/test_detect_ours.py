@@ -5,8 +5,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
-from rimless.detect import DetectionResult, OursCore, StreamInput
+from rimless.detect import DetectionResult, OursCore, StreamInput, ours
 from rimless.detect.ours import LAYER_MACHINE
 from rimless.params import load_params
 from rimless.recording import Recording
@@ -154,6 +155,45 @@ def test_ours_publishes_the_templates_stance_where_the_machine_says_air() -> Non
     assert stance[after].all()
     assert (core.last_layers[after, 0] == LAYER_MACHINE).all()
     assert contact[after].all()
+
+
+def _stances_with_jittered_liftoffs(seed: int) -> tuple[StreamInput, np.ndarray]:
+    """20 spoke periods of a wheel whose stance (a plateau, the load shared with other wheels)
+    starts at the same angle every period but lifts off anywhere in a fifth of the period."""
+    params = load_params(None)
+    period = 2.0 * math.pi / params.geometry.spoke_count
+    spc, cycles = 100, 20
+    rng = np.random.default_rng(seed)
+    k = np.arange(cycles * spc)
+    pos = (k + 0.5) * period / spc
+    frac = np.mod(pos, period) / period
+    liftoff = rng.uniform(0.5, 0.7, cycles)[(pos // period).astype(int)]
+    stance = (frac >= 0.3) & (frac < liftoff)
+    cur = 0.1 + np.where(stance, 0.8, 0.0) + rng.normal(0.0, 0.02, k.size)
+    speed = np.full(k.size, period / spc / 0.01)
+    block = StreamInput(cur[:, None], pos[:, None], speed[:, None], np.ones((k.size, 1), bool))
+    return block, stance
+
+
+def test_ours_publishes_a_stance_the_current_shows_where_the_map_says_air(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Stances whose liftoff angle varies from period to period: where a stance lasts past the
+    angle the gait-phase template learnt as the liftoff, the current stays far above the air
+    level, and after ``STANCE_CONFIRM_S`` the map's air is not published. From the ninth period
+    on, no stance sample is published air (noise seeds 0-3); without the rule, 6-13 were."""
+    params = load_params(None)
+    for seed in range(4):
+        block, stance = _stances_with_jittered_liftoffs(seed)
+        late = slice(800, None)
+        core = OursCore(params, ["01"], delta_s=0.01)
+        contact = core.process(block).contact[:, 0].astype(bool)
+        assert not (stance & ~contact)[late].any(), seed
+        with monkeypatch.context() as patch:
+            patch.setattr(ours, "STANCE_BANDS", math.inf)  # the rule off
+            core = OursCore(params, ["01"], delta_s=0.01)
+            contact = core.process(block).contact[:, 0].astype(bool)
+        assert (stance & ~contact)[late].any(), seed
 
 
 def test_ours_lets_a_wheel_lifted_after_driving_go_off_its_gait() -> None:

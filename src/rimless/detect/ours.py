@@ -57,6 +57,9 @@ irregular ground, a reversal), the state machine above is published, except wher
 while the known template labels the angle contact and predicts the current (within
 ``K_SIGMA`` of the fit test's spread): contact is published there (on rough ground the
 machine's air inside a learnt stance is more often a stance whose load the other wheels took).
+Nor is the map's air published where the residual has stayed above ``STANCE_BANDS`` bands for
+``STANCE_CONFIRM_S``: the current shows a stance there that the template places elsewhere (a
+liftoff later than the learnt angle), and the machine publishes it.
 A template with no structure beyond its own noise is a wheel in the air. Where the map is
 published, the state machine adopts its decision, and the air level ``b`` follows the current
 wherever the map says air (so neither can lock off the air while the machine is held in
@@ -153,6 +156,8 @@ __all__ = [
     "PRIOR_AIR_MARGIN",
     "QUIET_FORGET",
     "QUIET_PEAK_BANDS",
+    "STANCE_BANDS",
+    "STANCE_CONFIRM_S",
     "OursCore",
     "decide_again",
     "decide_offline",
@@ -203,6 +208,26 @@ touchdown recall 0.927 / 0.864 -> 0.922 / 0.869; generalization 0.921 -> 0.922 (
 touchdowns 0.049 -> 0.043); 60 fresh simulator runs 0.880 -> 0.881 (0.108 -> 0.102); no run
 more than 0.003 worse. 20 ms: 0.912 / 0.864, false touchdowns 0.068 / 0.083; 50 ms: 0.913 / 0.866,
 touchdown recall at gain 1 0.915."""
+STANCE_BANDS = 2.0
+"""See ``STANCE_CONFIRM_S``: how far above the air level the residual must stay, in band
+half-widths."""
+STANCE_CONFIRM_S = 0.03
+"""Where the residual has stayed above ``STANCE_BANDS`` times the state machine's band this long,
+s, up to and with the present sample (at 100 Hz: four samples in a row), the gait-phase map's
+air is not published:
+the current shows a stance the template places elsewhere (a liftoff later than the learnt angle,
+a touchdown earlier, a stance on rough ground that the periodic prior does not hold), and the
+state machine, which has taken contact on the first sample above the band, publishes. The same
+30 ms as ``LIFTOFF_CONFIRM_S``: a noise sample or two above the band is not a stance.
+Benchmark driving cases (MuJoCo 4.2.0, development scripts on the cached suites), online, gain
+1 / 0.1: accuracy 0.914 / 0.865 -> 0.916 / 0.865, false touchdowns per true one 0.054 / 0.073 ->
+0.052 / 0.071, latency p95 60 / 110 -> 54 / 110 ms (bench04, five-spoke tripod on rough ground,
+at gain 1 0.835 -> 0.864); offline 0.927 / 0.870 -> 0.929 / 0.870; generalization 0.926 ->
+0.925 (gen19 0.855 -> 0.829: a wheel that stops keeps its state, and it stopped in the air);
+60 fresh simulator runs 0.884 -> 0.886, false touchdowns 0.090 -> 0.086. With ``STANCE_BANDS``
+= 1, 0.917 / 0.866 and 0.886, but with AR(1) noise (pole 0.8) at gain 0.1 the false touchdowns
+rose 0.271 -> 0.388 (correlated noise stays above one band for 30 ms; with 2: 0.286), and
+with every second sample (50 Hz) its touchdown recall 0.846 -> 0.806 (with 2: 0.826)."""
 FLAT_AIR_STRUCTURE = 0.15
 """Flat: its fitted variation plus K_SIGMA standard errors below this fraction of the
 structure seen, per quarter period of stretch (a contact curve turns by ~0.3 of its amplitude
@@ -298,9 +323,12 @@ class OursCore:
         self.low = [0.0] * m
         self.from_below_run = [0] * m  # samples in a row back in the band from below
         self.quiet_rad = [0.0] * m  # angle turned since the residual was last out of the band
-        self._quiet_forgotten = [0] * m  # spoke periods of it the template was forgotten for
+        self._quiet_forgotten = [0] * m  # its spoke periods at the last forget (0: none yet)
         # the run that is a liftoff: LIFTOFF_CONFIRM_S after its first sample, at least two
         self._lift_samples = max(1 + round(LIFTOFF_CONFIRM_S / self.dt), 2)
+        # the run above the band that the map's air does not override: STANCE_CONFIRM_S
+        self._stance_samples = max(1 + round(STANCE_CONFIRM_S / self.dt), 2)
+        self.above_run = [0] * m  # samples in a row turning with the residual above the band
         self.buf = [[0.0] * MAX_MEAN for _ in range(m)]  # newest first
         self.pos_prev = [0.0] * m
         self.cur_prev = [0.0] * m
@@ -724,10 +752,20 @@ class OursCore:
                     and self.quiet_rad[i] >= self.period
                     and (self._quiet_forgotten[i] > 0 or pmap.peak[i] > QUIET_PEAK_BANDS * ev_th[i])
                 )
-                if off_gait and self.quiet_rad[i] >= (self._quiet_forgotten[i] + 1) * self.period:
-                    self._quiet_forgotten[i] += 1
+                quiet_periods = int(self.quiet_rad[i] / self.period)
+                if off_gait and quiet_periods > self._quiet_forgotten[i]:
+                    # (once per period: a wheel found off its gait after several quiet periods
+                    # is forgotten once, not once per period it has been quiet)
+                    self._quiet_forgotten[i] = quiet_periods
                     pmap.forget(i, QUIET_FORGET)
-                if pmap.usable(i) and not (off_gait and pmap.label(i) == 1):
+                # the current above STANCE_BANDS bands for STANCE_CONFIRM_S: a stance, whatever the
+                # template says (the machine, in contact since the first sample above, publishes)
+                above = ev_y[i] > STANCE_BANDS * ev_th[i] and dphi[i] > 0.0
+                self.above_run[i] = self.above_run[i] + 1 if above else 0
+                stance_shown = not warm[i] and self.above_run[i] >= self._stance_samples
+                if pmap.usable(i) and not (
+                    (off_gait and pmap.label(i) == 1) or (stance_shown and pmap.label(i) == 0)
+                ):
                     zp = pmap.label(i)
                     layer = LAYER_MAP
                     if not warm[i]:
