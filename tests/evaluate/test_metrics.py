@@ -6,6 +6,9 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import linear_sum_assignment
 
 from rimless.errors import RimlessError
 from rimless.evaluate import align_labels, evaluate, match_touchdowns, touchdown_onsets
@@ -55,6 +58,47 @@ def test_onsets_and_matching() -> None:
     ti, di = match_touchdowns([10, 20, 30], [8, 19, 21, 50], window_samples=3)
     np.testing.assert_array_equal(ti, [0, 1])
     np.testing.assert_array_equal(di, [0, 1])
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    true=st.lists(st.integers(0, 120), max_size=12, unique=True),
+    detected=st.lists(st.integers(0, 120), max_size=12, unique=True),
+    window=st.integers(0, 30),
+)
+def test_matching_is_the_best_one_to_one_within_the_window(
+    true: list[int], detected: list[int], window: int
+) -> None:
+    """Against an independent oracle, the assignment problem over every pair (not only the
+    order-preserving ones): the same number of pairs and the same total distance."""
+    t, d = np.sort(np.asarray(true, dtype=np.int64)), np.sort(np.asarray(detected, dtype=np.int64))
+    ti, di = match_touchdowns(t, d, window_samples=window)
+    dist = np.abs(t[ti] - d[di])
+    assert (dist <= window).all()
+    assert (np.diff(ti) > 0).all()  # one to one, in time order
+    assert (np.diff(di) > 0).all()
+    want_pairs, want_distance = 0, 0
+    if t.size and d.size:
+        gap = np.abs(t[:, None] - d[None, :])
+        big = (window + 1) * (t.size + 1)  # one more pair outweighs any distance
+        cost = np.where(gap <= window, gap - big, 0)
+        rows, cols = linear_sum_assignment(cost)
+        keep = gap[rows, cols] <= window
+        want_pairs, want_distance = int(keep.sum()), int(gap[rows, cols][keep].sum())
+    assert (ti.size, int(dist.sum())) == (want_pairs, want_distance)
+
+
+def test_one_missed_touchdown_does_not_shift_the_later_matches() -> None:
+    """Onsets 23 samples apart, closer than the 25-sample window (six spokes at 4.5 rad/s),
+    each detected one sample late but the third missed: one touchdown missed and every other
+    matched at 10 ms. Matching each true onset in time order to the earliest free detected
+    onset, as until 2026-12-22, matched the third to the fourth's detection and every later
+    one to its successor's: 220-230 ms."""
+    true = 100 + 23 * np.arange(20)
+    detected = np.delete(true + 1, 2)
+    ti, di = match_touchdowns(true, detected, window_samples=25)
+    np.testing.assert_array_equal(ti, np.delete(np.arange(20), 2))
+    np.testing.assert_array_equal(detected[di] - true[ti], 1)
 
 
 def test_short_air_phases_are_not_touchdowns() -> None:

@@ -11,10 +11,11 @@ observable) that end an air phase of at least ``min_air_s`` (default 30 ms): a s
 contact is a foot bouncing or two spokes handing the load over (the simulator's truth shows
 one at many synchronous-gait transfers), not the start of a stance, and no 100 Hz current can
 show it. The same rule applies to true and detected onsets; the per-sample scores use the raw
-contact. Each true onset is matched, in time order, to the earliest unmatched detected
-onset within ``match_window_s`` of it (before or after); the latency of a match is detected
-minus true onset time (positive: late). Unmatched true onsets are missed touchdowns, unmatched
-detected onsets false touchdowns. Undefined ratios (no positives, no touchdowns) are NaN.
+contact. True and detected onsets are matched one to one within ``match_window_s`` (before or
+after): the most pairs, and of those matchings the least total distance
+(:func:`match_touchdowns`); the latency of a match is detected minus true onset time
+(positive: late). Unmatched true onsets are missed touchdowns, unmatched detected onsets false
+touchdowns. Undefined ratios (no positives, no touchdowns) are NaN.
 """
 
 from __future__ import annotations
@@ -141,24 +142,60 @@ def touchdown_onsets(
 def match_touchdowns(
     true_onsets: ArrayLike, detected_onsets: ArrayLike, *, window_samples: float
 ) -> tuple[IntArray, IntArray]:
-    """Greedy time-ordered matching; returns (true index, detected index) pairs of matches.
+    """(true index, detected index) pairs of the best one-to-one matching within the window.
 
-    Each true onset, in time order, takes the earliest detected onset not yet taken whose
-    distance is at most ``window_samples``.
+    Best: the most pairs within ``window_samples`` of each other, and among such matchings the
+    least total distance (of equals, the one found first: earlier detected onsets). Both onset
+    lists sorted. The matching is order-preserving: an optimal one always is, since uncrossing
+    two crossed pairs keeps both within the window and adds no distance. Dynamic programming
+    over the true onsets, each against the detected onsets within its window: linear in the
+    number of onsets (times the square of the onsets one window holds).
+
+    (Until 2026-12-22 each true onset took the earliest free detected onset within the window.
+    Where a gait's onsets are closer than the window, e.g. six spokes at 4.5 rad/s, one missed
+    touchdown then shifted every later match by one spoke period: latencies of 230 ms where the
+    detector was within a sample.)
     """
     t = np.asarray(true_onsets, dtype=np.int64)
     d = np.asarray(detected_onsets, dtype=np.int64)
-    pairs_t: list[int] = []
-    pairs_d: list[int] = []
-    j = 0
-    for i, onset in enumerate(t):
-        while j < d.size and d[j] < onset - window_samples:
-            j += 1
-        if j < d.size and abs(int(d[j]) - int(onset)) <= window_samples:
-            pairs_t.append(i)
-            pairs_d.append(j)
-            j += 1
-    return np.asarray(pairs_t, dtype=np.int64), np.asarray(pairs_d, dtype=np.int64)
+    empty = np.zeros(0, dtype=np.int64)
+    if t.size == 0 or d.size == 0:
+        return empty, empty
+    lo = np.searchsorted(d, t - window_samples, side="left").tolist()
+    hi = np.searchsorted(d, t + window_samples, side="right").tolist()
+    tl, dl = t.tolist(), d.tolist()
+    # best[p]: (pairs, -distance, last pair) of the best matching of the true onsets so far
+    # that uses detected onsets before p only; exact up to p = filled, non-decreasing in p
+    best: list[tuple[int, int, int]] = [(0, 0, -1)]
+    pair_true: list[int] = []
+    pair_det: list[int] = []
+    pair_prev: list[int] = []
+    for i in range(t.size):
+        a, b = lo[i], hi[i]
+        if a >= b:
+            continue
+        while len(best) <= b:
+            best.append(best[-1])
+        extended = [
+            (best[j][0] + 1, best[j][1] - abs(tl[i] - dl[j]), j, best[j][2]) for j in range(a, b)
+        ]
+        for pairs, neg_distance, j, prev in extended:
+            pair = len(pair_true)
+            pair_true.append(i)
+            pair_det.append(j)
+            pair_prev.append(prev)
+            for p in range(j + 1, len(best)):
+                if (pairs, neg_distance) <= best[p][:2]:
+                    break  # (and every later p: non-decreasing)
+                best[p] = (pairs, neg_distance, pair)
+    out_t: list[int] = []
+    out_d: list[int] = []
+    pair = best[-1][2]
+    while pair >= 0:
+        out_t.append(pair_true[pair])
+        out_d.append(pair_det[pair])
+        pair = pair_prev[pair]
+    return np.asarray(out_t[::-1], dtype=np.int64), np.asarray(out_d[::-1], dtype=np.int64)
 
 
 @dataclass(slots=True)
