@@ -214,20 +214,20 @@ half-widths."""
 STANCE_CONFIRM_S = 0.03
 """Where the residual has stayed above ``STANCE_BANDS`` times the state machine's band this long,
 s, up to and with the present sample (at 100 Hz: four samples in a row), the gait-phase map's
-air is not published:
-the current shows a stance the template places elsewhere (a liftoff later than the learnt angle,
-a touchdown earlier, a stance on rough ground that the periodic prior does not hold), and the
-state machine, which has taken contact on the first sample above the band, publishes. The same
-30 ms as ``LIFTOFF_CONFIRM_S``: a noise sample or two above the band is not a stance.
-Benchmark driving cases (MuJoCo 4.2.0, development scripts on the cached suites), online, gain
-1 / 0.1: accuracy 0.914 / 0.865 -> 0.916 / 0.865, false touchdowns per true one 0.054 / 0.073 ->
-0.052 / 0.071, latency p95 60 / 110 -> 54 / 110 ms (bench04, five-spoke tripod on rough ground,
-at gain 1 0.835 -> 0.864); offline 0.927 / 0.870 -> 0.929 / 0.870; generalization 0.926 ->
-0.925 (gen19 0.855 -> 0.829: a wheel that stops keeps its state, and it stopped in the air);
-60 fresh simulator runs 0.884 -> 0.886, false touchdowns 0.090 -> 0.086. With ``STANCE_BANDS``
-= 1, 0.917 / 0.866 and 0.886, but with AR(1) noise (pole 0.8) at gain 0.1 the false touchdowns
-rose 0.271 -> 0.388 (correlated noise stays above one band for 30 ms; with 2: 0.286), and
-with every second sample (50 Hz) its touchdown recall 0.846 -> 0.806 (with 2: 0.826)."""
+air is not published: the current shows a stance the template places elsewhere (a liftoff later
+than the learnt angle, a touchdown earlier, a stance on rough ground that the periodic prior
+does not hold), and the state machine, which has taken contact on the first sample above the
+band, publishes. The same 30 ms as ``LIFTOFF_CONFIRM_S``: a noise sample or two above the band
+is not a stance. Benchmark driving cases (MuJoCo 4.2.0, development scripts on the cached
+suites), online, gain 1 / 0.1: accuracy 0.914 / 0.865 -> 0.916 / 0.865, false touchdowns per
+true one 0.054 / 0.073 -> 0.052 / 0.071, latency p95 60 / 110 ms both (bench04, five-spoke
+tripod on rough ground, at gain 1 0.835 -> 0.864); offline 0.927 / 0.870 -> 0.929 / 0.870;
+generalization 0.926 -> 0.925 (gen19 0.855 -> 0.829: a wheel that stops keeps its state, and
+it stopped in the air); 60 fresh simulator runs 0.884 -> 0.886, false touchdowns 0.090 ->
+0.086. With ``STANCE_BANDS`` = 1, 0.917 / 0.866 and 0.886, but with AR(1) noise (pole 0.8) at
+gain 0.1 the false touchdowns rose 0.271 -> 0.388 (correlated noise stays above one band for
+30 ms; with 2: 0.286), and with every second sample (50 Hz) its touchdown recall 0.846 ->
+0.806 (with 2: 0.826)."""
 FLAT_AIR_STRUCTURE = 0.15
 """Flat: its fitted variation plus K_SIGMA standard errors below this fraction of the
 structure seen, per quarter period of stretch (a contact curve turns by ~0.3 of its amplitude
