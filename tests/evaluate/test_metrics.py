@@ -101,6 +101,13 @@ def test_one_missed_touchdown_does_not_shift_the_later_matches() -> None:
     np.testing.assert_array_equal(detected[di] - true[ti], 1)
 
 
+def test_matching_refuses_unsorted_onsets_and_a_negative_window() -> None:
+    with pytest.raises(RimlessError, match="detected_onsets"):
+        match_touchdowns([1, 5], [6, 2], window_samples=3)
+    with pytest.raises(RimlessError, match="window_samples"):
+        match_touchdowns([1, 5], [2, 6], window_samples=-1)
+
+
 def test_short_air_phases_are_not_touchdowns() -> None:
     # air runs before the onsets: 2 (start counts as air), 1, 3, 2
     x = [0, 0, 1, 1, 0, 1, 1, 0, 0, 0, 1, 0, 0, 1]

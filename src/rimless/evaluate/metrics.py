@@ -158,6 +158,11 @@ def match_touchdowns(
     """
     t = np.asarray(true_onsets, dtype=np.int64)
     d = np.asarray(detected_onsets, dtype=np.int64)
+    for name, onsets in (("true_onsets", t), ("detected_onsets", d)):
+        if onsets.ndim != 1 or (onsets.size > 1 and bool((np.diff(onsets) < 0).any())):
+            raise RimlessError(f"match_touchdowns: {name} must be a sorted 1-D sequence")
+    if not window_samples >= 0.0:
+        raise RimlessError(f"match_touchdowns: window_samples must be >= 0, got {window_samples}")
     empty = np.zeros(0, dtype=np.int64)
     if t.size == 0 or d.size == 0:
         return empty, empty
@@ -271,6 +276,8 @@ def evaluate(
     """
     if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
         raise RimlessError(f"sample_rate_hz: must be positive, got {sample_rate_hz}")
+    if not match_window_s >= 0.0:
+        raise RimlessError(f"match_window_s: must be >= 0, got {match_window_s}")
     if not truth:
         raise RimlessError("evaluate: no ground truth wheels")
     window = match_window_s * sample_rate_hz
