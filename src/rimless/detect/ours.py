@@ -328,7 +328,7 @@ class OursCore:
         self._lift_samples = max(1 + round(LIFTOFF_CONFIRM_S / self.dt), 2)
         # the run above the band that the map's air does not override: STANCE_CONFIRM_S
         self._stance_samples = max(1 + round(STANCE_CONFIRM_S / self.dt), 2)
-        self.above_run = [0] * m  # samples in a row turning with the residual above the band
+        self.above_run = [0] * m  # samples in a row turning, the residual above STANCE_BANDS bands
         self.buf = [[0.0] * MAX_MEAN for _ in range(m)]  # newest first
         self.pos_prev = [0.0] * m
         self.cur_prev = [0.0] * m
