@@ -324,10 +324,10 @@ class OursCore:
         self.from_below_run = [0] * m  # samples in a row back in the band from below
         self.quiet_rad = [0.0] * m  # angle turned since the residual was last out of the band
         self._quiet_forgotten = [0] * m  # its spoke periods at the last forget (0: none yet)
-        # the run that is a liftoff: LIFTOFF_CONFIRM_S after its first sample, at least two
-        self._lift_samples = max(1 + round(LIFTOFF_CONFIRM_S / self.dt), 2)
-        # the run above the band that the map's air does not override: STANCE_CONFIRM_S
-        self._stance_samples = max(1 + round(STANCE_CONFIRM_S / self.dt), 2)
+        # the run that is a liftoff, and the run above the band that the map's air does not
+        # override
+        self._lift_samples = self._run_samples(LIFTOFF_CONFIRM_S)
+        self._stance_samples = self._run_samples(STANCE_CONFIRM_S)
         self.above_run = [0] * m  # samples in a row turning, the residual above STANCE_BANDS bands
         self.buf = [[0.0] * MAX_MEAN for _ in range(m)]  # newest first
         self.pos_prev = [0.0] * m
@@ -358,6 +358,10 @@ class OursCore:
         self._shape: list[tuple[float, float, float] | None] = [None] * m
         self._carried = [0.0] * m
         self._carried_on = [False] * m
+
+    def _run_samples(self, duration_s: float) -> int:
+        # samples in a row that span `duration_s` after the first of them, at least two
+        return max(1 + round(duration_s / self.dt), 2)
 
     def _end_warmup(self, done: np.ndarray) -> None:
         rows = np.asarray(self._warm_buf)
@@ -650,6 +654,10 @@ class OursCore:
                     self._quiet_forgotten[i] = 0
                 elif e:
                     self.quiet_rad[i] += dp
+                if e:
+                    # (turning, far above the band: STANCE_CONFIRM_S)
+                    above = y > STANCE_BANDS * th and dp > 0.0
+                    self.above_run[i] = self.above_run[i] + 1 if above else 0
                 z = self.z[i]
                 low = self.low[i]
                 # contact -> free
@@ -752,16 +760,15 @@ class OursCore:
                     and self.quiet_rad[i] >= self.period
                     and (self._quiet_forgotten[i] > 0 or pmap.peak[i] > QUIET_PEAK_BANDS * ev_th[i])
                 )
-                quiet_periods = int(self.quiet_rad[i] / self.period)
-                if off_gait and quiet_periods > self._quiet_forgotten[i]:
+                if off_gait:
                     # (once per period: a wheel found off its gait after several quiet periods
                     # is forgotten once, not once per period it has been quiet)
-                    self._quiet_forgotten[i] = quiet_periods
-                    pmap.forget(i, QUIET_FORGET)
+                    quiet_periods = int(self.quiet_rad[i] / self.period)
+                    if quiet_periods > self._quiet_forgotten[i]:
+                        self._quiet_forgotten[i] = quiet_periods
+                        pmap.forget(i, QUIET_FORGET)
                 # the current above STANCE_BANDS bands for STANCE_CONFIRM_S: a stance, whatever the
                 # template says (the machine, in contact since the first sample above, publishes)
-                above = ev_y[i] > STANCE_BANDS * ev_th[i] and dphi[i] > 0.0
-                self.above_run[i] = self.above_run[i] + 1 if above else 0
                 stance_shown = not warm[i] and self.above_run[i] >= self._stance_samples
                 if pmap.usable(i) and not (
                     (off_gait and pmap.label(i) == 1) or (stance_shown and pmap.label(i) == 0)

@@ -170,7 +170,8 @@ def match_touchdowns(
     hi = np.searchsorted(d, t + window_samples, side="right").tolist()
     tl, dl = t.tolist(), d.tolist()
     # best[p]: (pairs, -distance, last pair) of the best matching of the true onsets so far
-    # that uses detected onsets before p only; exact up to p = filled, non-decreasing in p
+    # that uses detected onsets before p only; kept up to the last window's end (beyond it the
+    # same as its last entry), non-decreasing in p
     best: list[tuple[int, int, int]] = [(0, 0, -1)]
     pair_true: list[int] = []
     pair_det: list[int] = []
