@@ -130,27 +130,37 @@ def test_ours_holds_a_stance_whose_current_comes_back_into_the_band_briefly() ->
     assert not any(states[states.index(0) :])
 
 
+_SPC = 100  # samples per spoke period of the synthetic gaits below (10 ms each)
+
+
+def _periodic_wheel(cycles: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One wheel turning steadily for ``cycles`` spoke periods of ``_SPC`` samples: its encoder
+    angle, the fraction of the spoke period, the period's index and the speed of each sample."""
+    period = 2.0 * math.pi / load_params(None).geometry.spoke_count
+    k = np.arange(cycles * _SPC)
+    pos = (k + 0.5) * period / _SPC
+    speed = np.full(k.size, period / _SPC / 0.01)
+    return pos, np.mod(pos, period) / period, k // _SPC, speed
+
+
+def _one_wheel(cur: np.ndarray, pos: np.ndarray, speed: np.ndarray) -> StreamInput:
+    return StreamInput(cur[:, None], pos[:, None], speed[:, None], np.ones((cur.size, 1), bool))
+
+
 def test_ours_publishes_the_templates_stance_where_the_machine_says_air() -> None:
     """A stance whose load the other wheels take after its peak: the current falls back to a
     plateau inside the machine's band but outside the map's. After an obstacle in the air has
     made the map's fit test alarm, the state machine publishes, and its band, held past its
     crossing timeout, says air in the plateau; the known template, which predicts that current
     there, labels it contact, and contact is published through the whole stance."""
-    params = load_params(None)
-    period = 2.0 * math.pi / params.geometry.spoke_count
-    spc, cycles = 100, 14
-    k = np.arange(cycles * spc)
-    pos = (k + 0.5) * period / spc
-    frac = np.mod(pos, period) / period
+    pos, frac, _, speed = _periodic_wheel(14)
     stance = (frac >= 0.3) & (frac < 0.8)
     curve = np.where(stance, np.maximum(1.0 - 0.85 * (frac - 0.3) / 0.15, 0.15), 0.0)
-    cur = 0.1 + curve + np.random.default_rng(1).normal(0.0, 0.02, k.size)
-    c0 = 10 * spc
+    cur = 0.1 + curve + np.random.default_rng(1).normal(0.0, 0.02, pos.size)
+    c0 = 10 * _SPC
     cur[c0 + 5 : c0 + 15] += 1.0  # an obstacle in the air: the map's fit test alarms
-    speed = np.full(k.size, period / spc / 0.01)
-    block = StreamInput(cur[:, None], pos[:, None], speed[:, None], np.ones((k.size, 1), bool))
-    core = OursCore(params, ["01"], delta_s=0.01)
-    contact = core.process(block).contact[:, 0]
+    core = OursCore(load_params(None), ["01"], delta_s=0.01)
+    contact = core.process(_one_wheel(cur, pos, speed)).contact[:, 0]
     after = slice(c0 + 30, c0 + 80)  # the next stance
     assert stance[after].all()
     assert (core.last_layers[after, 0] == LAYER_MACHINE).all()
@@ -160,19 +170,13 @@ def test_ours_publishes_the_templates_stance_where_the_machine_says_air() -> Non
 def _stances_with_jittered_liftoffs(seed: int) -> tuple[StreamInput, np.ndarray]:
     """20 spoke periods of a wheel whose stance (a plateau, the load shared with other wheels)
     starts at the same angle every period but lifts off anywhere in a fifth of the period."""
-    params = load_params(None)
-    period = 2.0 * math.pi / params.geometry.spoke_count
-    spc, cycles = 100, 20
+    cycles = 20
+    pos, frac, cycle, speed = _periodic_wheel(cycles)
     rng = np.random.default_rng(seed)
-    k = np.arange(cycles * spc)
-    pos = (k + 0.5) * period / spc
-    frac = np.mod(pos, period) / period
-    liftoff = rng.uniform(0.5, 0.7, cycles)[(pos // period).astype(int)]
+    liftoff = rng.uniform(0.5, 0.7, cycles)[cycle]
     stance = (frac >= 0.3) & (frac < liftoff)
-    cur = 0.1 + np.where(stance, 0.8, 0.0) + rng.normal(0.0, 0.02, k.size)
-    speed = np.full(k.size, period / spc / 0.01)
-    block = StreamInput(cur[:, None], pos[:, None], speed[:, None], np.ones((k.size, 1), bool))
-    return block, stance
+    cur = 0.1 + np.where(stance, 0.8, 0.0) + rng.normal(0.0, 0.02, pos.size)
+    return _one_wheel(cur, pos, speed), stance
 
 
 def test_ours_publishes_a_stance_the_current_shows_where_the_map_says_air(
