@@ -103,6 +103,31 @@ def test_red_noise_has_the_pole_as_its_lag_one_correlation() -> None:
         robustness.add_red_noise(long, std_a=0.03, pole=1.0, seed=2)
 
 
+def test_spikes_hit_the_given_fraction_by_exactly_the_amplitude_and_are_seeded() -> None:
+    long = synthetic_recording(gait="free", duration_s=120.0, seed=1)
+    out = robustness.add_spikes(long, amplitude_a=0.5, probability=0.01, seed=3)
+    hits = 0
+    samples = 0
+    for m in long.motor_ids:
+        d = out.motors[m].current_a - long.motors[m].current_a
+        hit = d != 0.0
+        np.testing.assert_allclose(np.abs(d[hit]), 0.5, rtol=1e-12)
+        assert (d[hit] > 0).any()
+        assert (d[hit] < 0).any()
+        np.testing.assert_array_equal(out.motors[m].position_rad, long.motors[m].position_rad)
+        hits += int(hit.sum())
+        samples += d.size
+    # binomial: 72 000 samples at 1 %, 720 expected, standard deviation ~27
+    assert abs(hits - 0.01 * samples) < 5 * math.sqrt(0.01 * samples)
+    again = robustness.add_spikes(long, amplitude_a=0.5, probability=0.01, seed=3)
+    m = long.motor_ids[0]
+    np.testing.assert_array_equal(again.motors[m].current_a, out.motors[m].current_a)
+    none = robustness.add_spikes(long, amplitude_a=0.5, probability=0.0, seed=3)
+    np.testing.assert_array_equal(none.motors[m].current_a, long.motors[m].current_a)
+    with pytest.raises(ValueError, match="probability"):
+        robustness.add_spikes(long, amplitude_a=0.5, probability=1.5, seed=3)
+
+
 def test_decimate_keeps_every_kth_sample_with_its_truth(rec: Recording) -> None:
     out = robustness.decimate(rec, factor=2)
     assert out.sample_rate_hz == rec.sample_rate_hz / 2

@@ -5,7 +5,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
+from rimless.detect import phasemap
 from rimless.detect.phasemap import (
     BINS,
     PhaseMap,
@@ -247,6 +249,34 @@ def test_phase_map_lifted_wheel_alarms() -> None:
     assert rel[k - 1]
     first_stance = k + int(np.argmax(z[k:] == 1))
     assert not rel[first_stance + 5]
+
+
+@pytest.mark.parametrize("winsorised", [True, False])
+def test_phase_map_isolated_spike_neither_alarms_nor_drags_the_template(
+    winsorised: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # a current sensor's glitch, 100 noise sigmas in the air, once: the map stays reliable and
+    # its template moves by at most OUTLIER_SIGMAS fit deviations over the bin's visits; with
+    # the winsorising turned off the same spike alarms the fit test and drags the bin
+    if not winsorised:
+        monkeypatch.setattr(phasemap, "OUTLIER_SIGMAS", math.inf)
+    pos, z, cur = _gait(8, BINS, noise=0.02, seed=5)
+    k = 6 * BINS + int(np.argmax(z[6 * BINS :] == 0))  # an air sample after six periods
+    spiked = cur.copy()
+    spiked[k] += 2.0
+    templates = []
+    for current in (cur, spiked):
+        pm = PhaseMap(1, N, crossing_margin=3.0)
+        _, _, rel = _run(pm, pos, current, sigma=0.02)
+        templates.append(pm.mean[0])
+    moved = float(np.max(np.abs(templates[1] - templates[0])))
+    assert rel[k - 1]
+    if winsorised:
+        assert rel[k:].all()
+        assert moved < 0.15
+    else:
+        assert not rel[k + 1]
+        assert moved > 0.25
 
 
 def test_phase_map_says_contact_where_its_template_predicts_the_current() -> None:

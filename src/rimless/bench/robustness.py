@@ -3,12 +3,13 @@
 The simulator has one sensor model (noise, ripple, offset, gain spread, jitter, dropped samples:
 :mod:`rimless.sim.sensor`). A rover's controller may report something else: a current averaged
 by the drive, quantised to its resolution, with another offset on each wheel, noise that is not
-white, a slower log, an angle wrapped to one turn. :data:`PERTURBATIONS` are plain functions
-``Recording -> Recording`` that do one such thing each; :func:`measure_robustness` applies every
-one to the benchmark suite's driving runs (:data:`rimless.bench.quality.DRIVING_CASES`) at
-current gain 1 and 0.1 and scores our detector online, self-calibrated, pooled over runs and
-wheels, beside the unperturbed figure. There are no targets: the figures say how much of the
-quality section's score survives a sensor that is not the simulator's.
+white, isolated spikes, a slower log, an angle wrapped to one turn. :data:`PERTURBATIONS` are
+plain functions ``Recording -> Recording`` that do one such thing each;
+:func:`measure_robustness` applies every one to the benchmark suite's driving runs
+(:data:`rimless.bench.quality.DRIVING_CASES`) at current gain 1 and 0.1 and scores our detector
+online, self-calibrated, pooled over runs and wheels, beside the unperturbed figure. There are
+no targets: the figures say how much of the quality section's score survives a sensor that is
+not the simulator's.
 
 Amplitudes: a noise amplitude and a quantisation step are the sensor's, in reported amperes,
 the same at both gains (the simulator's own noise is too); an offset or an offset spread is a
@@ -39,10 +40,13 @@ __all__ = [
     "QUICK_RUNS",
     "RED_NOISE_POLE",
     "RED_NOISE_STD_A",
+    "SPIKE_AMPLITUDE_A",
+    "SPIKE_PROBABILITY",
     "SPREAD_GAIN_FRACTION",
     "SPREAD_OFFSET_A",
     "Perturbation",
     "add_red_noise",
+    "add_spikes",
     "decimate",
     "low_pass_current",
     "measure_robustness",
@@ -118,6 +122,21 @@ def add_red_noise(rec: Recording, *, std_a: float, pole: float, seed: int) -> Re
     for m, t in rec.motors.items():
         white = rng.normal(0.0, std_a, t.current_a.size)
         out[m] = t.current_a + lfilter([1.0], [1.0, -pole], white)
+    return _with_currents(rec, out)
+
+
+def add_spikes(rec: Recording, *, amplitude_a: float, probability: float, seed: int) -> Recording:
+    """Every wheel's current with isolated spikes: each sample, with probability
+    ``probability``, plus or minus ``amplitude_a`` (A, the sign drawn too), from ``seed`` (a
+    current sensor's glitches: interference, a corrupted reading)."""
+    if not 0.0 <= probability <= 1.0:
+        raise ValueError(f"probability: must be in [0, 1], got {probability!r}")
+    rng = np.random.default_rng(seed)
+    out = {}
+    for m, t in rec.motors.items():
+        hit = rng.random(t.current_a.size) < probability
+        sign = rng.choice(np.array([-1.0, 1.0]), size=t.current_a.size)
+        out[m] = t.current_a + np.where(hit, sign * amplitude_a, 0.0)
     return _with_currents(rec, out)
 
 
@@ -198,6 +217,12 @@ RED_NOISE_STD_A = 0.03
 """Innovation standard deviation of the ``red-noise`` perturbation, A (reported amperes)."""
 RED_NOISE_POLE = 0.8
 """Pole of the ``red-noise`` AR(1) process (dimensionless; correlation time ~4.5 samples)."""
+SPIKE_AMPLITUDE_A = 0.5
+"""Size of the ``spikes`` perturbation's glitches, A (reported amperes, the same at both gains:
+the sensor's; half SCOUT's contact current at gain 1, five times it at gain 0.1)."""
+SPIKE_PROBABILITY = 0.002
+"""Fraction of the samples the ``spikes`` perturbation hits (one in 500: each wheel's current
+glitches about every 5 s at 100 Hz)."""
 DECIMATION = 2
 """The ``50Hz`` perturbation keeps every this-many-th sample (100 Hz -> 50 Hz)."""
 
@@ -230,6 +255,14 @@ PERTURBATIONS: tuple[Perturbation, ...] = (
         "red-noise",
         f"plus AR(1) noise, pole {RED_NOISE_POLE:g}, {RED_NOISE_STD_A:g} A innovations",
         lambda r, g, s: add_red_noise(r, std_a=RED_NOISE_STD_A, pole=RED_NOISE_POLE, seed=s),
+    ),
+    Perturbation(
+        "spikes",
+        f"isolated current spikes of +-{SPIKE_AMPLITUDE_A:g} A on {100 * SPIKE_PROBABILITY:g} % "
+        "of the samples",
+        lambda r, g, s: add_spikes(
+            r, amplitude_a=SPIKE_AMPLITUDE_A, probability=SPIKE_PROBABILITY, seed=s
+        ),
     ),
     Perturbation(
         "50Hz",

@@ -25,7 +25,8 @@ air level locked above the air there.
 
 Reliability is a sequential test of the template against each new sample (a one-sided CUSUM of
 the normalised squared prediction error ``e^2 / s^2``, ``s^2`` the noise variance of the sample
-and of the template plus the square of a band half-width): while the template predicts the
+and of the template plus the square of a band half-width; an outlier beyond ``OUTLIER_SIGMAS``
+``s`` is tested, and learnt, as that far): while the template predicts the
 current, the map is followed (transitions at the learnt angles, no measurement latency); when a
 sample run contradicts it (a wheel lifted off the ground, an unexpected obstacle, irregular
 terrain, a reversal) the test alarms and the map is not used until it has again predicted the
@@ -68,6 +69,7 @@ __all__ = [
     "NEGATIVE_END_DEPTH",
     "NEGATIVE_END_DESCENT",
     "OFFSET_SPOKES",
+    "OUTLIER_SIGMAS",
     "PACE_FACTOR",
     "PEER_FLAT_FRACTION",
     "RAMP_DESCENT",
@@ -137,6 +139,17 @@ turned as the bins are): the gait-phase prior is that of a steady gait, and whil
 brakes to a stop or speeds up the angles of touchdown and liftoff move (generalization suite,
 rough ground with a stop, gen20: a stance's braking load published air at the learnt angle of
 liftoff just before the stop, and a standstill keeps the state, 0.716 -> 0.864)."""
+OUTLIER_SIGMAS = 5.0
+"""A sample further from its bin's template than this many of the fit test's standard
+deviations counts as this far, in the fit test and in what the bin learns (winsorised). An
+isolated spike of the current sensor (a glitch, interference) then neither alarms the test
+alone nor drags the template. A real contradiction still alarms: at most ``5^2 - 2`` = 23 per
+sample against ``ALARM_LEVEL`` = 40, so a lifted wheel's missing stance (5 or more) still alarms
+within 2 samples. A real change is still learnt, at first this many deviations per visit. With
+current spikes of 0.5 A on 0.2 % of the samples, on the benchmark driving cases at gain 0.1:
+accuracy 0.859 -> 0.864, false touchdowns 0.098 -> 0.077; unperturbed 0.8654 -> 0.8655 (gain 1
+0.9163 -> 0.9158). The fit test alone clipped recovered nothing: the spikes learnt into the
+templates moved the classification (development scripts, ``docs/detection.md``)."""
 RELEARN_SPOKES = 1.0
 """After an alarm the map is used again once it has fitted for this many spoke periods."""
 NEGATIVE_END_DESCENT = 0.25
@@ -746,8 +759,13 @@ class PhaseMap:
             th = max(self._th_fit[slot][b_cur], MAP_BAND_FRACTION * float(amp[i]))
             s2 = max(var_x * (1.0 + var_t) + th * th, 1e-300)
             # a slow common offset (drift of the air level) is not a contradiction of the map
-            e = xi - self._mu[slot][b_cur]
+            mu_b = self._mu[slot][b_cur]
+            e = xi - mu_b
             self._error_z2[i] = e * e / s2  # (without that offset: says_contact)
+            # an outlier counts as OUTLIER_SIGMAS deviations, in the test and in what is learnt
+            limit = OUTLIER_SIGMAS * math.sqrt(s2)
+            e = min(max(e, -limit), limit)
+            x_learn = min(max(xi, mu_b - limit), mu_b + limit) if w >= MIN_VISITS else xi
             off = self._offset[i]
             off += min(d / (OFFSET_SPOKES * period), 1.0) * (e - off)
             self._offset[i] = off
@@ -766,11 +784,11 @@ class PhaseMap:
             steps = min(((b_cur - self._bin_prev[i]) * sgn) % bins, bins // 2)
             if steps <= 1:
                 wt = min(d / self.bin_rad, 1.0) if steps == 0 else 1.0
-                self._learn(slot, b_cur, wt, xi, turned)
+                self._learn(slot, b_cur, wt, x_learn, turned)
             else:
                 start = self._bin_prev[i]
                 for k in range(1, steps + 1):
-                    self._learn(slot, (start + sgn * k) % bins, 1.0, xi, turned)
+                    self._learn(slot, (start + sgn * k) % bins, 1.0, x_learn, turned)
             self._bin_prev[i] = b_cur
             self._sweep[i] += min(d / period, 1.0) * (d / self.bin_rad - self._sweep[i])
             # (a mean weighted by the angle turned and forgotten per angle, as the bins are)
