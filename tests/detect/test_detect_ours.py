@@ -95,6 +95,33 @@ def test_ours_warm_up_reference_spans_the_period_turned_at_a_slow_wheel() -> Non
             assert res.contact[m][seen].mean() >= 0.96, (seed, m, res.contact[m][seen].mean())
 
 
+@pytest.mark.parametrize("median", [ours.FLAT_MEDIAN_SAMPLES, 1])
+def test_ours_warm_up_flat_air_survives_an_isolated_spike(
+    median: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The warm-up's flat-air test on a stretch of air (30 samples of noise around 0.05 A)
+    with one sensor spike of 0.5 A in it: it is the air, at its level. A gravity curve turning
+    through the stretch is not flat, with the median as without it. With the running median
+    turned off, the spike alone made the stretch fail the test."""
+    monkeypatch.setattr(ours, "FLAT_MEDIAN_SAMPLES", median)
+    rng = np.random.default_rng(4)
+    ang = np.linspace(0.0, 0.5, 30)
+    air = 0.05 + rng.normal(0.0, 0.01, ang.size)
+    spiked = air.copy()
+    spiked[15] += 0.5
+    curve = 0.05 + 0.5 * np.sin(np.linspace(0.2, -0.6, ang.size)) + rng.normal(0.0, 0.01, 30)
+
+    def level(win: np.ndarray) -> float | None:
+        return OursCore._flat_level(ang, win, 0.01, 0.5, 0.25)
+
+    assert level(air) == pytest.approx(0.05, abs=0.01)
+    assert level(curve) is None
+    if median > 1:
+        assert level(spiked) == pytest.approx(0.05, abs=0.01)
+    else:
+        assert level(spiked) is None
+
+
 def test_ours_holds_a_stance_whose_current_comes_back_into_the_band_briefly() -> None:
     """The state machine's liftoff from below waits ``LIFTOFF_CONFIRM_S``: a stance whose
     current is back at the air level for 30 ms between two stretches of its negative end (the

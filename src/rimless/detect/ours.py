@@ -125,6 +125,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.ndimage import median_filter
 
 from rimless.detect.calibration import WheelCalibration
 from rimless.detect.edges import refine_edges
@@ -144,6 +145,7 @@ __all__ = [
     "DEEP_FACTOR",
     "FLAT_AIR_ANGLES",
     "FLAT_AIR_STRUCTURE",
+    "FLAT_MEDIAN_SAMPLES",
     "K_SIGMA",
     "LAYER_HELD",
     "LAYER_MACHINE",
@@ -228,6 +230,15 @@ it stopped in the air); 60 fresh simulator runs 0.884 -> 0.886, false touchdowns
 gain 0.1 the false touchdowns rose 0.271 -> 0.388 (correlated noise stays above one band for
 30 ms; with 2: 0.286), and with every second sample (50 Hz) its touchdown recall 0.846 ->
 0.806 (with 2: 0.826)."""
+FLAT_MEDIAN_SAMPLES = 3
+"""The warm-up's flat-air test fits its stretch after a running median over this many samples
+(``scipy.ndimage.median_filter``, the stretch is past samples, so no delay): an isolated spike
+of the current sensor inside an air stretch would otherwise make the fit's residual and curve
+fail the test, and the warm-up went on publishing contact in the air. A contact curve is
+smooth over three samples and keeps its structure. With current spikes of 0.5 A on 0.2 % of
+the samples, benchmark driving cases online at gain 1: accuracy 0.911 -> 0.916 (unperturbed
+0.9158 -> 0.9164; gain 0.1 0.8655 -> 0.8652; with AR(1) noise at gain 1 0.903 -> 0.908;
+generalization 0.9245 -> 0.9248; development scripts on the cached suites)."""
 FLAT_AIR_STRUCTURE = 0.15
 """Flat: its fitted variation plus K_SIGMA standard errors below this fraction of the
 structure seen, per quarter period of stretch (a contact curve turns by ~0.3 of its amplitude
@@ -432,6 +443,8 @@ class OursCore:
         nwin = win.size
         if nwin < _FLAT_MIN:
             return None
+        if FLAT_MEDIAN_SAMPLES > 1:  # (an isolated spike is not the stretch's shape)
+            win = median_filter(win, size=FLAT_MEDIAN_SAMPLES, mode="nearest")
         allowed = FLAT_AIR_STRUCTURE * (4.0 * fraction) * structure
         # (the cheap test first: no fit can pass if its noise alone fills the allowance)
         if K_SIGMA * sigma * math.sqrt(3.0 / nwin) >= allowed:
