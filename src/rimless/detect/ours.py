@@ -443,12 +443,12 @@ class OursCore:
         nwin = win.size
         if nwin < _FLAT_MIN:
             return None
-        if FLAT_MEDIAN_SAMPLES > 1:  # (an isolated spike is not the stretch's shape)
-            win = median_filter(win, size=FLAT_MEDIAN_SAMPLES, mode="nearest")
         allowed = FLAT_AIR_STRUCTURE * (4.0 * fraction) * structure
         # (the cheap test first: no fit can pass if its noise alone fills the allowance)
         if K_SIGMA * sigma * math.sqrt(3.0 / nwin) >= allowed:
             return None
+        # (an isolated spike is not the stretch's shape)
+        win = median_filter(win, size=FLAT_MEDIAN_SAMPLES, mode="nearest")
         # least squares in u (the angle scaled to [-1, 1]) by the normal equations, solved by
         # Cramer's rule (a handful of dot products: numpy's solvers cost more on 3 x 3)
         lo, hi = float(ang[0]), float(ang[-1])
