@@ -1,4 +1,4 @@
-"""The gait-phase map of ``ours``: template classification, learnt transitions, fit test."""
+"""The gait-phase map of ``ours``: learnt transitions, fit test, memory."""
 
 from __future__ import annotations
 
@@ -8,134 +8,12 @@ import numpy as np
 import pytest
 
 from rimless.detect import phasemap
-from rimless.detect.phasemap import (
-    BINS,
-    PhaseMap,
-    classify_template,
-    flat_level,
-    flat_level_near,
-    low_flat_level,
-    smooth_template,
-)
+from rimless.detect.phasemap import BINS, PhaseMap
+from rimless.detect.template import flat_level, low_flat_level
 
 N = 3
 PERIOD = 2.0 * math.pi / N
 DT = 0.01
-
-
-def test_classify_template_known_answer() -> None:
-    # air 0, touchdown step to +1, smooth fall through 0 to -0.6, liftoff step back to 0
-    air = np.zeros(30)
-    stance = np.linspace(1.0, -0.6, 33)  # passes 0 between bins 20 and 21 of the stance
-    t = np.concatenate([air, stance, np.zeros(33)])
-    th = np.full(t.size, 0.1)
-    lab = classify_template(t, th, crossing_scale_bins=40.0, dip_scale_bins=40.0)
-    expect = np.concatenate([np.zeros(30), np.ones(33), np.zeros(33)]).astype(np.uint8)
-    np.testing.assert_array_equal(lab, expect)
-    # reversed rotation: the same curve read backwards enters the band from below and leaves
-    # it above, so the crossing is an air gap; the caller reverses (PhaseMap does)
-    back = classify_template(t[::-1], th, crossing_scale_bins=40.0, dip_scale_bins=40.0)[::-1]
-    assert back[30:63].sum() < 33
-    # a flat template is air; an isolated outlier bin is not a stance
-    flat = np.zeros(96)
-    flat[40] = 5.0
-    np.testing.assert_array_equal(
-        classify_template(flat, th, crossing_scale_bins=40.0, dip_scale_bins=40.0), 0
-    )
-
-
-def test_classify_template_shallow_negative_end() -> None:
-    # the stance's negative end is within the band (noise, or load taken over by the other
-    # wheels): the band run after the positive lobe is entered and left above; the stance goes
-    # on while the template is below the air level and ends at the step back up to it
-    # (the gravity torque of the body falling forward grows towards liftoff: a descent)
-    t = np.concatenate([np.zeros(30), np.full(20, 1.0), np.linspace(0.05, -0.05, 6)])
-    t = np.concatenate([t, np.linspace(-0.05, -0.09, 14), np.zeros(26)])  # stance: bins 30..69
-    th = np.full(t.size, 0.1)
-    lab = classify_template(
-        t, th, crossing_scale_bins=1e3, dip_scale_bins=1e3
-    )  # every band run is "short"
-    expect = np.zeros(t.size, dtype=np.uint8)
-    expect[30:70] = 1
-    np.testing.assert_array_equal(lab, expect)
-    # a flat stretch below the air level is no negative end: the air, with the level a little
-    # high (e.g. after the impact peak of a fast synchronous gait)
-    flat = np.concatenate([np.zeros(30), np.full(20, 1.0), np.full(40, -0.05), np.zeros(6)])
-    lab = classify_template(flat, th, crossing_scale_bins=1.0, dip_scale_bins=1.0)
-    expect = np.zeros(flat.size, dtype=np.uint8)
-    expect[30:50] = 1
-    np.testing.assert_array_equal(lab, expect)
-    # without the fall below the air level (a dip between two lobes): the short-run rule
-    dip = np.concatenate([np.zeros(30), np.full(20, 1.0), np.full(6, 0.05), np.full(20, 1.0)])
-    dip = np.concatenate([dip, np.zeros(20)])
-    lab = classify_template(
-        dip, np.full(dip.size, 0.1), crossing_scale_bins=1e3, dip_scale_bins=1e3
-    )
-    np.testing.assert_array_equal(lab[30:76], 1)
-
-
-def test_classify_template_same_side_dip_needs_no_margin() -> None:
-    # a stay in the band entered and left above, longer than the band's crossing angle (dip
-    # scale) but within the margin of a crossing: the air between a load release and the next
-    # touchdown (after the impact peak of a fast synchronous gait), not a contact dip
-    t = np.concatenate([np.zeros(30), np.full(20, 1.0), np.full(12, 0.02), np.full(20, 1.0)])
-    t = np.concatenate([t, np.zeros(14)])
-    th = np.full(t.size, 0.1)
-    lab = classify_template(t, th, crossing_scale_bins=300.0, dip_scale_bins=100.0)
-    np.testing.assert_array_equal(lab[50:62], 0)
-    # the same stay within the dip scale is a contact dip
-    lab = classify_template(t, th, crossing_scale_bins=300.0, dip_scale_bins=130.0)
-    np.testing.assert_array_equal(lab[30:82], 1)
-    # and a crossing from above to below keeps the margin
-    cross = np.concatenate([np.zeros(30), np.full(20, 1.0), np.full(12, 0.02), np.full(20, -1.0)])
-    cross = np.concatenate([cross, np.zeros(14)])
-    lab = classify_template(cross, th, crossing_scale_bins=300.0, dip_scale_bins=100.0)
-    np.testing.assert_array_equal(lab[30:82], 1)
-
-
-def test_smooth_template_adapts_to_the_noise() -> None:
-    from scipy.signal import savgol_coeffs
-
-    bins = np.arange(BINS)
-    bump = np.where((bins >= 30) & (bins < 60), np.sin((bins - 30) * math.pi / 30), 0.0)
-    # a clean template: the [1, 2, 1] / 4 smoothing and its noise factor sqrt(6) / 4
-    t, factor, window = smooth_template(bump, np.full(BINS, 1e-3))
-    assert window == 3
-    assert factor == math.sqrt(6.0) / 4.0
-    np.testing.assert_allclose(t, (np.roll(bump, 1) + 2 * bump + np.roll(bump, -1)) / 4)
-    # standard errors comparable with the bump: a wider window, whose noise band is within
-    # the allowed fraction of the structure (or the widest window)
-    rng = np.random.default_rng(3)
-    noisy = bump + rng.normal(0.0, 0.1, BINS)
-    t, factor, window = smooth_template(noisy, np.full(BINS, 0.1))
-    assert factor < math.sqrt(6.0) / 4.0
-    assert any(
-        math.isclose(factor, float(np.sqrt(np.sum(savgol_coeffs(w, 2) ** 2))))
-        for w in (5, 9, 17, 33)
-    )
-    assert math.isclose(factor, float(np.sqrt(np.sum(savgol_coeffs(window, 2) ** 2))))
-    assert np.abs(t - bump).max() < np.abs(noisy - bump).max()
-    # a quadratic is kept exactly away from the wrap (order-2 Savitzky-Golay)
-    quad = 1e-3 * (bins - 48.0) ** 2
-    t, _, _ = smooth_template(quad, np.full(BINS, 10.0))
-    np.testing.assert_allclose(t[20:76], quad[20:76], atol=1e-12)
-    # a constant is a constant, whatever the smoothing
-    t, _, _ = smooth_template(np.full(BINS, 0.7), np.full(BINS, 5.0))
-    np.testing.assert_allclose(t, 0.7)
-
-
-def test_flat_level_finds_the_air() -> None:
-    # air at 0.3 for 50 bins, then a stance above it: the longest flat stretch is the air
-    rng = np.random.default_rng(7)
-    stance = 0.3 + np.sin(np.linspace(0.0, math.pi, 46)) * 1.0
-    t = np.concatenate([np.full(50, 0.3), stance]) + rng.normal(0.0, 0.01, 96)
-    th = np.full(96, 0.05)
-    level = flat_level(t, th, min_bins=10.0)
-    assert level is not None
-    assert abs(level - 0.3) < 0.01
-    # a curve that is never flat for longer than min_bins: no air (synchronous gait)
-    ramp = np.linspace(1.0, -1.0, 96)
-    assert flat_level(ramp, th, min_bins=10.0) is None
 
 
 def _gait(cycles: int, samples_per_cycle: int, noise: float, seed: int) -> tuple[np.ndarray, ...]:
@@ -479,73 +357,6 @@ def test_phase_map_says_air_where_its_template_does() -> None:
     assert said == [True, True, False, False]
     # a map that does not know its template says nothing
     assert not PhaseMap(1, N, crossing_margin=3.0).says_air(0)
-
-
-def test_flat_level_near() -> None:
-    frac = (np.arange(BINS) + 0.5) / BINS
-    th = np.full(BINS, 0.05)
-    # nearly always in contact: a bump, short air phases at 0.02 (a sixth of the period each,
-    # one across the wrap), and a stance that crosses the level as a ramp
-    air = (np.abs(frac - 0.5) < 1 / 12) | (frac > 1 - 1 / 24) | (frac < 1 / 24)
-    t = np.where(air, 0.02, 0.6 * np.sin(np.pi * (frac % 0.5) / 0.5))
-    got = flat_level_near(t, th, level=0.0, min_bins=BINS / 8)
-    assert got is not None
-    assert abs(got - 0.02) < 1e-12
-    assert flat_level_near(t, th, level=0.0, min_bins=BINS / 5) is None  # shorter than that
-    assert flat_level_near(t, th, level=0.3, min_bins=BINS / 8) is None  # only crossed there
-    # a ramp through the level over a third of the period is not flat
-    ramp = 0.3 - 0.6 * frac
-    assert flat_level_near(ramp, np.full(BINS, 0.1), level=0.0, min_bins=BINS / 8) is None
-    # everything within the band: no run to tell (the whole template is one level)
-    assert flat_level_near(np.zeros(BINS), th, level=0.0, min_bins=BINS / 8) is None
-
-
-def test_classify_template_slow_crossing_ramp_is_contact() -> None:
-    # a stance whose load the other wheels share crosses the band from above to below slowly:
-    # a ramp through it, longer than the crossing scale, is still the gravity curve (contact);
-    # a run as long with a plateau at the air level in it (a liftoff, the air, then a load that
-    # drives the wheel) is not
-    th = np.full(96, 0.1)
-    ramp = np.concatenate([np.zeros(20), np.full(10, 1.0), np.linspace(0.2, -0.2, 40)])
-    ramp = np.concatenate([ramp, np.full(10, -1.0), np.zeros(16)])
-    lab = classify_template(ramp, th, crossing_scale_bins=100.0, dip_scale_bins=100.0)
-    np.testing.assert_array_equal(lab[20:80], 1)
-    np.testing.assert_array_equal(lab[:20], 0)
-    plateau = np.concatenate([np.zeros(20), np.full(10, 1.0), np.full(40, 0.01)])
-    plateau = np.concatenate([plateau, np.full(10, -1.0), np.zeros(16)])
-    lab = classify_template(plateau, th, crossing_scale_bins=100.0, dip_scale_bins=100.0)
-    np.testing.assert_array_equal(lab[30:70], 0)
-
-
-def test_classify_template_spoke_transfer_is_contact() -> None:
-    # a synchronous stance: the negative end steps up to the next stance's positive lobe
-    # through the band within a step's width (the next foot lands as the last leaves):
-    # contact throughout; the same step with a stay at the air level longer than a step is a
-    # liftoff, the air and a touchdown
-    th = np.full(96, 0.1)
-    for gap, contact in ((2, True), (10, False)):
-        t = np.concatenate([np.linspace(1.0, -0.8, 96 - gap), np.zeros(gap)])
-        lab = classify_template(
-            t, th, crossing_scale_bins=300.0, dip_scale_bins=100.0, transfer_bins=3.0
-        )
-        np.testing.assert_array_equal(lab[96 - gap :], 1 if contact else 0)
-        assert lab[: 96 - gap - 5].all()
-
-
-def test_classify_template_negative_end_then_the_air_level() -> None:
-    # a stance's shallow negative end that does not descend (at gain 0.1 the descent is lost
-    # in the noise), followed by the air level for longer than it: the return to the level
-    # shows the level is right, so the stretch below it is the stance's end, not the air
-    t = np.concatenate([np.full(20, 1.0), np.full(15, -0.06), np.zeros(61)])
-    th = np.full(t.size, 0.1)
-    lab = classify_template(t, th, crossing_scale_bins=1.0, dip_scale_bins=1.0)
-    np.testing.assert_array_equal(lab[:35], 1)
-    np.testing.assert_array_equal(lab[36:], 0)
-    # a dip of a fifth of the band (the air's ripple after a smoothed bump, a wheel held at a
-    # fixed height) is not a negative end: the air
-    shallow = np.concatenate([np.full(20, 1.0), np.full(25, -0.02), np.zeros(51)])
-    lab = classify_template(shallow, th, crossing_scale_bins=1.0, dip_scale_bins=1.0)
-    np.testing.assert_array_equal(lab[21:], 0)
 
 
 def test_phase_map_is_not_used_off_the_pace_it_was_learnt_at() -> None:

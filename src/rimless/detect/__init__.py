@@ -24,10 +24,11 @@ from rimless.detect.calibration import (
 from rimless.detect.edges import refine_edges, snap_edges
 from rimless.detect.modelterms import gravity_shape, spoke_deviation_rad
 from rimless.detect.ours import OursCore, decide_again, decide_offline
-from rimless.detect.phasemap import PhaseMap, classify_template, flat_level
+from rimless.detect.phasemap import PhaseMap
 from rimless.detect.result import DetectionResult, DetectionTraces
 from rimless.detect.shortcontact import ShortContactFilter, short_contact_filter
 from rimless.detect.stream import DelayLine, StreamingDetector, StreamInput, StreamOutput
+from rimless.detect.template import classify_template, flat_level
 from rimless.detect.thesis import (
     CalculatedCore,
     StaticCore,

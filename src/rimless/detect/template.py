@@ -1,0 +1,397 @@
+"""Classification of a gait-phase template: which of its bins are contact, and its air level.
+
+A *template* is one wheel's direction-normalised current ``x = sgn(w) I`` averaged per bin over
+the spoke angle, bins in the order of rotation, circular (:mod:`rimless.detect.phasemap` learns
+it). Its classification uses the same physics as the per-sample state machine of
+:mod:`rimless.detect.ours`, relative to the air level: the air is the band around it; a
+standing spoke is above or below it; a short band crossed from above to below is the foot
+upright (contact); a stance whose negative end is within the band (noise, or the load taken
+over by the other wheels) is closed by a change-of-mean test after the upright
+(:func:`classify_template`). The air level itself, when the one passed in leaves too little
+air, is the level of the template's longest flat stretch (:func:`flat_level`), of its flat
+bottom without a trend (:func:`low_flat_level`: the air phases of a wheel that leaves the
+ground; the tail of a gravity curve's descent is a ramp), or of a flat stretch at a level known
+from elsewhere (:func:`flat_level_near`). A template noisier than its structure is smoothed
+over more bins first (:func:`smooth_template`).
+
+Plain functions over arrays (numpy and scipy only); every constant is relative to the
+template's own noise band, amplitude or bin count.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.signal import savgol_coeffs, savgol_filter
+
+__all__ = [
+    "MAP_K_SIGMA",
+    "NEGATIVE_END_DEPTH",
+    "NEGATIVE_END_DESCENT",
+    "RAMP_DESCENT",
+    "SMOOTH_BAND_FRACTION",
+    "SMOOTH_NOISE",
+    "SMOOTH_WINDOWS",
+    "classify_template",
+    "flat_level",
+    "flat_level_near",
+    "flat_run_level",
+    "longest_flat_run",
+    "low_flat_level",
+    "low_flat_run_level",
+    "small_median",
+    "smooth_template",
+]
+
+MAP_K_SIGMA = 4.0
+"""A template bin is out of the band beyond this many of its own noise sigmas (the template is
+classified all its bins at a time, so a stricter quantile than the per-sample ``K_SIGMA`` of
+:mod:`rimless.detect.ours`: P(|N| > 4) = 6e-5 per bin)."""
+NEGATIVE_END_DESCENT = 0.25
+"""A stance's negative end within the band (:func:`classify_template`) must descend along its
+bins by more than this fraction of the band half-width (the means of its first and last thirds):
+the body falling forward drives the wheel with a gravity torque that grows towards liftoff; a
+flat stretch below the air level is the air with the level set a little too high (after the
+impact peak of a fast synchronous gait the map labelled whole air phases contact)."""
+NEGATIVE_END_DEPTH = 0.5
+"""A stance's negative end that does not descend (:func:`classify_template`) still counts if its
+mean is this many band half-widths below the air level or more and the level follows it (a
+shallower dip of a smoothed template is the air's ripple or drift, as on a wheel held at a
+fixed height)."""
+RAMP_DESCENT = 2.0 / 3.0
+"""A band run crossed from above to below, longer than a crossing, is contact if it descends by
+more than this many band half-widths between its first and last thirds (a ramp: 4/3; a plateau
+at the air level: 0)."""
+SMOOTH_BAND_FRACTION = 0.15
+"""The template is smoothed over more bins (:func:`smooth_template`) until its noise band is at
+most this fraction of its structure (the range of the template smoothed over a third of the
+spoke period): a template whose noise is comparable with its contact bump (current gain 0.1, a
+few visits) is otherwise split into runs of noise."""
+SMOOTH_WINDOWS = (5, 9, 17, 33)
+"""The Savitzky-Golay (order 2) windows tried, in bins; the last one also measures the
+structure (a third of the spoke period at 96 bins)."""
+SMOOTH_NOISE = math.sqrt(6.0) / 4.0
+"""The factor by which the ``[1, 2, 1] / 4`` smoothing scales independent noise per bin."""
+
+
+def _rotation(b: int) -> tuple[np.ndarray, np.ndarray]:
+    # index arrays of the circular neighbours (cached per bin count)
+    got = _NEIGHBOURS.get(b)
+    if got is None:
+        idx = np.arange(b)
+        got = ((idx - 1) % b, (idx + 1) % b)
+        _NEIGHBOURS[b] = got
+    return got
+
+
+_NEIGHBOURS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _noise_factor(window: int) -> float:
+    # the factor by which a Savitzky-Golay (order 2) smoothing over `window` bins scales white
+    # noise: the root sum of squares of its coefficients
+    got = _NOISE_FACTORS.get(window)
+    if got is None:
+        got = float(np.sqrt(np.sum(savgol_coeffs(window, 2) ** 2)))
+        _NOISE_FACTORS[window] = got
+    return got
+
+
+_NOISE_FACTORS: dict[int, float] = {}
+
+
+def smooth_template(mean: np.ndarray, se: np.ndarray) -> tuple[np.ndarray, float, int]:
+    """The template smoothed over neighbouring bins (circularly), the smoothing's noise factor
+    and its window, bins.
+
+    ``[1, 2, 1] / 4`` while the noise band it leaves (``MAP_K_SIGMA`` x factor x the median
+    standard error ``se``) is at most ``SMOOTH_BAND_FRACTION`` of the template's structure (the
+    range of the template smoothed over the widest of ``SMOOTH_WINDOWS``); a noisier template
+    gets the narrowest wider Savitzky-Golay window (order 2, ``scipy.signal.savgol_filter`` in
+    ``wrap`` mode) that achieves it, at most the widest.
+    """
+    prev, nxt = _rotation(mean.size)
+    base = (mean[prev] + 2.0 * mean + mean[nxt]) / 4.0
+    windows = [w for w in SMOOTH_WINDOWS if w <= mean.size]
+    if not windows:
+        return base, SMOOTH_NOISE, 3
+    se_med = small_median(se)
+    wide = savgol_filter(mean, windows[-1], 2, mode="wrap")
+    allowed = SMOOTH_BAND_FRACTION * float(wide.max() - wide.min())
+    if MAP_K_SIGMA * SMOOTH_NOISE * se_med <= allowed:
+        return base, SMOOTH_NOISE, 3
+    window = next(
+        (w for w in windows if MAP_K_SIGMA * _noise_factor(w) * se_med <= allowed), windows[-1]
+    )
+    if window == windows[-1]:
+        return wide, _noise_factor(window), window
+    smoothed: np.ndarray = savgol_filter(mean, window, 2, mode="wrap")
+    return smoothed, _noise_factor(window), window
+
+
+def classify_template(
+    template: np.ndarray,
+    threshold: np.ndarray,
+    *,
+    crossing_scale_bins: float,
+    dip_scale_bins: float,
+    transfer_bins: float = 0.0,
+) -> np.ndarray:
+    """Contact labels (uint8) of one wheel's template, bins in the order of rotation.
+
+    ``template[j] > threshold[j]`` is above the band, ``< -threshold[j]`` below it. Contact is
+    out of the band, plus every band run no longer than ``crossing_scale_bins`` times the run's
+    median threshold (the angle the contact curve needs to cross the band, with a margin) that
+    is entered from above and left below (the foot upright; a longer one too if it is a ramp:
+    it descends by more than ``RAMP_DESCENT`` thresholds between its first and last thirds, the
+    gravity curve crossing slowly because the other wheels share the load), or no longer than
+    ``dip_scale_bins`` times it otherwise (no margin: a contact curve enters and leaves the band
+    within the angle it needs to cross it; a longer stay is the air between a load release and
+    the next touchdown, e.g. after the impact peak of a fast synchronous gait), and for a run
+    entered from below and left above (a spoke transfer: the next foot lands as the last
+    leaves) no longer than ``transfer_bins`` either (the width of a step in the template: the
+    bins one sample sweeps plus the smoothing window; a longer run is a liftoff, the air and a
+    touchdown; 0, the default, bridges none). A run entered and left above that is not short
+    but falls below the air level (``template < 0``, the foot upright) is a stance whose
+    negative end is within the band: contact up to the most likely change of mean back to the
+    air level after the upright, if that change is significant (the mean of the bins before it
+    below ``-th / sqrt(bins)``), air after it. Other band runs are air. Out-of-band runs of a
+    single bin are outliers (a stance spans many bins). The bins are circular.
+    """
+    b = int(template.size)
+    zone = (template > threshold).astype(np.int8) - (template < -threshold).astype(np.int8)
+    # isolated single out-of-band bins are outliers
+    prev, nxt = _rotation(b)
+    lone = (zone != 0) & (zone[prev] != zone) & (zone[nxt] != zone)
+    zone[lone] = 0
+    out: np.ndarray = (zone != 0).astype(np.uint8)
+    nz = np.flatnonzero(zone)
+    if nz.size == 0 or nz.size == b:
+        return out
+    # band runs, circularly: scanned from the first out-of-band bin
+    shift = int(nz[0])
+    band = np.concatenate((zone[shift:], zone[:shift])) == 0
+    edges = np.flatnonzero(np.diff(band.view(np.int8))) + 1
+    if edges.size == 0:
+        return out
+    zl = zone.tolist()
+    tl = threshold.tolist()
+    cuts = edges.tolist()
+    if len(cuts) % 2:
+        cuts.append(b)  # the last run reaches the end of the rotated sequence
+    xl = template.tolist()
+
+    def fill(start: int, stop: int) -> None:
+        # bins [start, stop) circularly, 0 <= start < 2 b
+        for j in range(start, stop):
+            out[j % b] = 1
+
+    for r in range(0, len(cuts), 2):
+        a = cuts[r] + shift
+        e = cuts[r + 1] + shift  # the run is [a, e) circularly; bins a - 1 and e are out of it
+        before = zl[(a - 1) % b]
+        after = zl[e % b]
+        # the run's typical band half-width (its median: the bins at a step's edge mix both
+        # levels and have a large variance, so its largest is not representative)
+        run_th = sorted(tl[j % b] for j in range(a, e))
+        th_run = run_th[len(run_th) // 2]
+        stop = -1
+        if before > 0 and after > 0:
+            # entered and left above: if the template falls through the air level in it (the
+            # foot upright), the stance goes on while the current is below the air level (the
+            # body falls forward), however shallow against the band (noise, or load taken over
+            # by other wheels); its liftoff is the step back up to the air level: the most
+            # likely change of mean from below the air level to it (the largest -S / sqrt(k),
+            # S the sum of the first k bins after the upright), if significant (the mean of
+            # those k bins below the band narrowed by averaging, th / sqrt(k)); the rest of the
+            # run is air. The stretch must descend (the gravity torque of the body falling
+            # forward grows towards liftoff), or be NEGATIVE_END_DEPTH band half-widths deep
+            # and followed by the air level for at least as long (at gain 0.1 the descent is
+            # lost in the noise, but the return to the level shows the level is right: a flat
+            # stretch below a level set a little too high lasts until the next touchdown; a
+            # shallower dip of a smoothed template is the air's ripple)
+            up = next((j for j in range(a, e) if xl[j % b] < 0.0), -1)
+            if up >= 0:
+                best = th_run
+                total = 0.0
+                for j in range(up, e):
+                    total += xl[j % b]
+                    score = -total / math.sqrt(j - up + 1)
+                    if score > best:
+                        best = score
+                        stop = j + 1
+                if stop >= 0 and not (
+                    _descends(xl, up, stop, NEGATIVE_END_DESCENT * th_run)
+                    or (
+                        -best / math.sqrt(stop - up) <= -NEGATIVE_END_DEPTH * th_run
+                        and _back_at_level(xl, stop, e, min_bins=stop - up, within=0.5 * th_run)
+                    )
+                ):
+                    stop = -1
+        if stop >= 0:
+            fill(a, stop)
+            continue
+        # a short run is contact: from above to below within the crossing angle with its
+        # margin (the foot upright: the state is kept while the two hypotheses coincide); on
+        # the same side within one crossing (a contact curve enters and leaves the band within
+        # the angle it needs to cross it); from below to above within one crossing and within
+        # the width of a step in the template (a spoke transfer: the next foot lands as the
+        # last leaves; a longer stay is a liftoff, the air, a touchdown)
+        down = before > 0 and after < 0
+        limit = (crossing_scale_bins if down else dip_scale_bins) * th_run
+        if before < 0 and after > 0:
+            limit = min(limit, transfer_bins)
+        short = e - a <= limit
+        # a longer crossing from above to below is contact if it is a ramp (the gravity curve
+        # crossing slowly: a stance whose load the other wheels share), not if it has a
+        # plateau in it (a liftoff to the air, then a load driving the wheel): a ramp across
+        # the band descends by 4/3 th between its first and last thirds, a plateau by ~0
+        ramp = down and _descends(xl, a, e, RAMP_DESCENT * th_run)
+        if short or ramp:
+            fill(a, e)
+    return out
+
+
+def _back_at_level(
+    values: list[float], start: int, stop: int, *, min_bins: int, within: float
+) -> bool:
+    # bins [start, stop) (circularly) are at least min_bins long and their mean is within
+    # `within` of 0 (the air level)
+    if stop - start < max(min_bins, 1):
+        return False
+    b = len(values)
+    mean = sum(values[j % b] for j in range(start, stop)) / (stop - start)
+    return abs(mean) <= within
+
+
+def _descends(values: list[float], start: int, stop: int, by: float) -> bool:
+    # the mean of the last third of bins [start, stop) (circularly) below the mean of the first
+    # third by more than `by`
+    b = len(values)
+    k = max((stop - start) // 3, 1)
+    first = sum(values[j % b] for j in range(start, start + k)) / k
+    last = sum(values[j % b] for j in range(stop - k, stop)) / k
+    return first - last > by
+
+
+def flat_level(template: np.ndarray, threshold: np.ndarray, *, min_bins: float) -> float | None:
+    """The level of the template's longest flat stretch, if it is longer than ``min_bins``.
+
+    A candidate level is every bin's value; its stretch is the longest circular run of bins
+    within ``threshold`` of it. The air is the level the current returns to between stances
+    and holds for longer than a contact curve can stay in a band (which it crosses within the
+    crossing angle), so the longest such run, if longer than that (``min_bins``), is the air;
+    its level is the median of the template over the run. None if no run is long enough (a
+    gait without air, e.g. synchronous).
+    """
+    return flat_run_level(template, longest_flat_run(template, threshold), min_bins=min_bins)
+
+
+def flat_run_level(template: np.ndarray, run: np.ndarray, *, min_bins: float) -> float | None:
+    """:func:`flat_level`, given the template's longest flat run (:func:`longest_flat_run`)."""
+    return None if run.size <= min_bins else small_median(template[run])
+
+
+def longest_flat_run(template: np.ndarray, threshold: np.ndarray) -> np.ndarray:
+    """The bins of the template's longest circular run within ``threshold`` of one bin's value
+    (:func:`flat_level`)."""
+    b = int(template.size)
+    inside = np.abs(template[None, :] - template[:, None]) <= threshold[None, :]
+    twice = np.concatenate((inside, inside), axis=1)
+    count = np.cumsum(twice, axis=1)
+    reset = np.maximum.accumulate(np.where(twice, 0, count), axis=1)
+    run = count - reset
+    end = np.unravel_index(int(np.argmax(run)), run.shape)
+    length = min(int(run[end]), b)
+    stop = int(end[1]) + 1
+    idx: np.ndarray = np.arange(stop - length, stop) % b
+    return idx
+
+
+def low_flat_level(
+    template: np.ndarray, threshold: np.ndarray, *, min_bins: float, floor: float = 0.0
+) -> float | None:
+    """The level of the template's longest flat stretch if it is the air at the bottom.
+
+    The stretch (:func:`flat_level`) must span more than ``min_bins``, lie at the template's
+    minimum (within two median band half-widths of it), have no trend along it (the means of
+    its first and last thirds within half a band half-width: the tail of a gravity curve's
+    descent is a ramp within the band) and be above zero (the template is the
+    direction-normalised current: in the air the drive supplies the friction torque,
+    ``sgn(w) I > 0``; a flat stretch below zero is the load driving the wheel, a stance's
+    negative end with the load shared by the other wheels), or above ``floor`` if that is
+    lower (``ours`` passes the band below the other wheels' air levels: a sensor offset can put
+    the air below zero). The air phases of a wheel that leaves the ground sit there; a wheel
+    that never leaves it follows the gravity curve and has no long flat bottom. None otherwise.
+    """
+    return low_flat_run_level(
+        template, threshold, longest_flat_run(template, threshold), min_bins=min_bins, floor=floor
+    )
+
+
+def low_flat_run_level(
+    template: np.ndarray, threshold: np.ndarray, run: np.ndarray, *, min_bins: float, floor: float
+) -> float | None:
+    """:func:`low_flat_level`, given the template's longest flat run (:func:`longest_flat_run`)."""
+    if run.size <= min_bins:
+        return None
+    flat = small_median(template[run])
+    band = small_median(threshold)
+    if (
+        _trends(template, run, 0.5 * band)
+        or flat > float(template.min()) + 2.0 * band
+        or flat <= min(floor, 0.0)
+    ):
+        return None
+    return flat
+
+
+def flat_level_near(
+    template: np.ndarray, threshold: np.ndarray, *, level: float, min_bins: float
+) -> float | None:
+    """The level of the template's longest stretch within its band of ``level``, if it is
+    flat and longer than ``min_bins``.
+
+    The stretch is the longest circular run of bins with ``|template - level| <= threshold``;
+    it must span more than ``min_bins`` and have no trend along it (the means of its first and
+    last thirds within half a median band half-width: a gravity curve crosses the level as a
+    ramp). ``ours`` asks it for the other wheels' air level when a wheel's own has locked off
+    the air and its template has no flat bottom (a wheel nearly always in contact whose short
+    air phases still return to the level the other wheels' air has). None otherwise.
+    """
+    near = np.abs(template - level) <= threshold
+    run = _longest_run(near)
+    if run is None or run.size <= min_bins:
+        return None
+    if _trends(template, run, 0.5 * small_median(threshold)):
+        return None
+    return small_median(template[run])
+
+
+def _longest_run(mask: np.ndarray) -> np.ndarray | None:
+    # the bins of the longest circular run of True in mask (None if there is none, or if all
+    # are True: then there is no run, the whole circle is one level)
+    if not mask.any() or mask.all():
+        return None
+    b = int(mask.size)
+    shift = int(np.flatnonzero(~mask)[0])  # a run cannot wrap over this bin
+    rolled = np.concatenate((mask[shift:], mask[:shift])).view(np.int8)
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], rolled, [0]))))
+    starts, stops = edges[0::2], edges[1::2]
+    k = int(np.argmax(stops - starts))
+    idx: np.ndarray = (np.arange(int(starts[k]), int(stops[k])) + shift) % b
+    return idx
+
+
+def _trends(template: np.ndarray, run: np.ndarray, by: float) -> bool:
+    # the means of the first and last thirds of the run's bins differ by more than `by`
+    third = max(run.size // 3, 1)
+    return abs(float(template[run[:third]].mean()) - float(template[run[-third:]].mean())) > by
+
+
+def small_median(values: np.ndarray) -> float:
+    """``np.median``'s value, without its overhead on small arrays."""
+    s = np.sort(values)
+    h = s.size // 2
+    return float(s[h]) if s.size % 2 else 0.5 * (float(s[h - 1]) + float(s[h]))
