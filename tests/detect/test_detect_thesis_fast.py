@@ -20,10 +20,11 @@ from rimless.detect import (
     stream_input,
 )
 from rimless.detect import calibration as calibration_module
+from rimless.detect import thesis as thesis_module
 from rimless.detect.adaptive import OnlineCalibrator
 from rimless.detect.calibration import calibrated_currents_columns
 from rimless.detect.synthetic import synthetic_recording
-from rimless.detect.thesis import ThesisFrontEnd, window_sums
+from rimless.detect.thesis import OFFLINE_MAX_THREADS, ThesisFrontEnd, offline_threads, window_sums
 from rimless.params import load_params
 
 PARAMS = load_params(None)
@@ -100,6 +101,40 @@ def test_model_over_all_motors_is_bit_identical_per_motor() -> None:
             )
             np.testing.assert_array_equal(free[:, j], f)
             np.testing.assert_array_equal(contact[:, j], c)
+
+
+@pytest.mark.parametrize("method", ["static", "calculated"])
+def test_offline_in_threads_is_bit_identical_to_one_thread(
+    method: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # a long recording's front end runs in threads, each on its own share of the filter's
+    # blocks with its own model work arrays: the same decisions and traces, bit for bit
+    # (240 s: six overlap-save blocks in three groups, one for each thread)
+    rec = synthetic_recording(gait="tripod", duration_s=240.0, seed=9, gain=0.1)
+    cal = calibrate([rec], params=PARAMS).calibration
+    monkeypatch.setattr(thesis_module, "offline_threads", lambda rows: 1)
+    one = detect(rec, method=method, params=PARAMS, calibration=cal)
+    used: list[int] = []
+
+    def three(rows: int) -> int:
+        used.append(rows)
+        return 3
+
+    monkeypatch.setattr(thesis_module, "offline_threads", three)
+    many = detect(rec, method=method, params=PARAMS, calibration=cal)
+    assert used  # the threaded path ran
+    for mid in rec.motor_ids:
+        np.testing.assert_array_equal(many.contact[mid], one.contact[mid])
+        for trace in ("filtered_current_a", "free_current_a", "contact_current_a"):
+            np.testing.assert_array_equal(
+                getattr(many.traces[mid], trace), getattr(one.traces[mid], trace)
+            )
+
+
+def test_offline_threads_only_for_long_recordings() -> None:
+    assert offline_threads(0) == 1
+    assert offline_threads(thesis_module.OFFLINE_THREAD_ROWS - 1) == 1
+    assert 1 <= offline_threads(10**9) <= OFFLINE_MAX_THREADS
 
 
 def test_grid_on_a_subset_finds_the_full_grid_reference(monkeypatch: pytest.MonkeyPatch) -> None:

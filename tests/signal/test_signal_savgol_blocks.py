@@ -35,3 +35,30 @@ def test_grouping_and_memory_layout_do_not_change_a_bit(monkeypatch: pytest.Monk
             got = savgol_smooth_many(layout, derivs=(1, 0), delta_s=0.01)
             np.testing.assert_array_equal(got[0], want[1])
             np.testing.assert_array_equal(got[1], want[0])
+
+
+@pytest.mark.parametrize("n", [0, 50, 101, 4097, 40_000])
+@pytest.mark.parametrize("parts", [2, 3, 16])
+def test_parts_share_the_blocks_between_them_and_change_no_bit(n: int, parts: int) -> None:
+    # what threads filtering one signal together draw: disjoint shares that cover every row
+    # once, with the single caller's values
+    x = np.random.default_rng(n + parts).standard_normal((n, 3))
+    whole = savgol_smooth_many(x, derivs=(0, 1), delta_s=0.01)
+    seen = np.zeros(n, dtype=int)
+    got = [np.full_like(x, np.nan) for _ in range(2)]
+    for part in range(parts):
+        for lo, hi, ys in savgol_smooth_blocks(
+            x, derivs=(0, 1), delta_s=0.01, part=part, parts=parts
+        ):
+            seen[lo:hi] += 1
+            for out, y in zip(got, ys, strict=True):
+                out[lo:hi] = y
+    assert (seen == 1).all()
+    for g, w in zip(got, whole, strict=True):
+        np.testing.assert_array_equal(g, w)
+
+
+@pytest.mark.parametrize(("part", "parts"), [(-1, 2), (2, 2), (0, 0)])
+def test_a_part_outside_the_parts_is_refused(part: int, parts: int) -> None:
+    with pytest.raises(ValueError, match="part"):
+        next(savgol_smooth_blocks(np.zeros((500, 1)), derivs=(0,), part=part, parts=parts))

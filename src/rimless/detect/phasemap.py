@@ -263,7 +263,8 @@ class PhaseMap:
     def low_flat_level(
         self, i: int, *, min_fraction: float = LOW_FLAT_FRACTION, floor: float = 0.0
     ) -> float | None:
-        """:func:`low_flat_level` of wheel ``i``'s template; None while it is not known."""
+        """:func:`rimless.detect.template.low_flat_level` of wheel ``i``'s template; None while it
+        is not known."""
         got = self._classified(i)
         if got is None:
             return None
@@ -294,7 +295,8 @@ class PhaseMap:
     def flat_level_near(
         self, i: int, *, level: float, min_fraction: float = PEER_FLAT_FRACTION
     ) -> float | None:
-        """:func:`flat_level_near` of wheel ``i``'s template; None while it is not known."""
+        """:func:`rimless.detect.template.flat_level_near` of wheel ``i``'s template; None while it
+        is not known."""
         got = self._classified(i)
         if got is None:
             return None

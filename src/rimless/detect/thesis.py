@@ -19,7 +19,9 @@ the whole recording and the online form chunk by chunk.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -42,11 +44,14 @@ if TYPE_CHECKING:
     from rimless.detect.adaptive import OnlineCalibrator
 
 __all__ = [
+    "OFFLINE_MAX_THREADS",
+    "OFFLINE_THREAD_ROWS",
     "CalculatedCore",
     "StaticCore",
     "ThesisBackEnd",
     "ThesisFrontEnd",
     "ThesisSettings",
+    "offline_threads",
     "static_bounds",
     "window_sums",
 ]
@@ -363,6 +368,23 @@ class ThesisBackEnd:
 
 _MODEL_BLOCK_ROWS = 8192  # rows per model evaluation: its temporaries stay in cache
 _MIN_MODEL_ROWS = 256  # fewest rows per in-place model pass of a chunk (the call overhead)
+OFFLINE_MAX_THREADS = 4
+"""The offline front end filters and evaluates the model in up to this many threads (no more
+than the CPUs this process may use): numpy's ufuncs and scipy's FFT release the GIL, and each
+thread takes its own share of the overlap-save blocks (:func:`savgol_smooth_blocks`), so the
+result is bit for bit the single thread's."""
+OFFLINE_THREAD_ROWS = 32768
+"""Rows per thread below which the offline front end does not start another (5.5 min at 100 Hz;
+each share is then several FFT groups, and a thread's start-up is small against its work)."""
+
+
+def offline_threads(rows: int) -> int:
+    """Threads the offline front end uses for ``rows`` rows (:data:`OFFLINE_MAX_THREADS`)."""
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # (not on every platform)
+        cpus = os.cpu_count() or 1
+    return max(1, min(OFFLINE_MAX_THREADS, cpus, rows // OFFLINE_THREAD_ROWS))
 
 
 class ThesisFrontEnd:
@@ -418,20 +440,24 @@ class ThesisFrontEnd:
         if self.variant != "physical":
             return None
         if self._fused is None:
-            d = self.params.drive
-            k_t, iota = d.torque_constant_nm_per_a, d.gear_ratio
-            ws = self.wheels
-            self._fused = ColumnModel(
-                self.params,
-                self.motor_ids,
-                gain=np.array([x.gain for x in ws]),
-                offset_a=np.array([x.offset_a for x in ws]),
-                coulomb_a=np.array([x.gain * x.coulomb_friction_nm / k_t for x in ws]),
-                viscous_a_s_per_rad=np.array(
-                    [x.gain * x.viscous_friction_nm_s_per_rad * iota / k_t for x in ws]
-                ),
-            )
+            self._fused = self._new_column_model()
         return self._fused
+
+    def _new_column_model(self) -> ColumnModel:
+        # a ColumnModel of the calibration (its work arrays are its own: one per thread)
+        d = self.params.drive
+        k_t, iota = d.torque_constant_nm_per_a, d.gear_ratio
+        ws = self.wheels
+        return ColumnModel(
+            self.params,
+            self.motor_ids,
+            gain=np.array([x.gain for x in ws]),
+            offset_a=np.array([x.offset_a for x in ws]),
+            coulomb_a=np.array([x.gain * x.coulomb_friction_nm / k_t for x in ws]),
+            viscous_a_s_per_rad=np.array(
+                [x.gain * x.viscous_friction_nm_s_per_rad * iota / k_t for x in ws]
+            ),
+        )
 
     def model(
         self, position: FloatArray, velocity: FloatArray, acceleration: FloatArray
@@ -489,29 +515,52 @@ class ThesisFrontEnd:
 
         The physical variant evaluates the model on the filtered velocity and acceleration
         block by block as :func:`savgol_smooth_blocks` yields them (never held whole); the
-        values are those of :meth:`model` on the whole filtered signals.
+        values are those of :meth:`model` on the whole filtered signals. A long recording is
+        filtered and modelled in :func:`offline_threads` threads, each on its own share of the
+        blocks with its own model work arrays: the same values, bit for bit.
         """
         s = self.settings
         w, o, d = s.window, s.order, self.delta_s
-        (cur,) = savgol_smooth_many(block.current_a, derivs=(0,), window=w, order=o, delta_s=d)
         fused = self._column_model()
         vel_in = block.velocity_rad_s
         if fused is None or vel_in.ndim != 2 or vel_in.shape[1] != fused.motors:
+            (cur,) = savgol_smooth_many(block.current_a, derivs=(0,), window=w, order=o, delta_s=d)
             vel, acc = savgol_smooth_many(vel_in, derivs=(0, 1), window=w, order=o, delta_s=d)
             free, contact = self.model(block.position_rad, vel, acc)
             return cur, free, contact, block.enabled
+        cur = np.empty(block.current_a.shape)
         free = np.empty(vel_in.shape)
         contact = np.empty(vel_in.shape)
         pos = block.position_rad
-        for lo, hi, (v, a) in savgol_smooth_blocks(
-            vel_in, derivs=(0, 1), window=w, order=o, delta_s=d
-        ):
-            fused.evaluate(
-                pos[lo:hi],
-                v,
-                a,
-                free_out=free[lo:hi],
-                contact_out=contact[lo:hi],
-                angle_offset_rad=self.refs,
-            )
+        threads = offline_threads(vel_in.shape[0])
+        models = [fused] + [self._new_column_model() for _ in range(threads - 1)]
+
+        def smooth_current(part: int) -> None:
+            for lo, hi, (c,) in savgol_smooth_blocks(
+                block.current_a, derivs=(0,), window=w, order=o, delta_s=d, part=part, parts=threads
+            ):
+                cur[lo:hi] = c
+
+        def model_part(part: int) -> None:
+            for lo, hi, (v, a) in savgol_smooth_blocks(
+                vel_in, derivs=(0, 1), window=w, order=o, delta_s=d, part=part, parts=threads
+            ):
+                models[part].evaluate(
+                    pos[lo:hi],
+                    v,
+                    a,
+                    free_out=free[lo:hi],
+                    contact_out=contact[lo:hi],
+                    angle_offset_rad=self.refs,
+                )
+
+        if threads == 1:
+            smooth_current(0)
+            model_part(0)
+        else:
+            with ThreadPoolExecutor(max_workers=threads) as pool:
+                jobs = [pool.submit(model_part, k) for k in range(threads)]
+                jobs += [pool.submit(smooth_current, k) for k in range(threads)]
+                for job in jobs:
+                    job.result()
         return cur, free, contact, block.enabled

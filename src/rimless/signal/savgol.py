@@ -173,6 +173,8 @@ def savgol_smooth_blocks(
     window: int = DEFAULT_WINDOW,
     order: int = DEFAULT_ORDER,
     delta_s: float = DEFAULT_DELTA_S,
+    part: int = 0,
+    parts: int = 1,
 ) -> Iterator[tuple[int, int, tuple[FloatArray, ...]]]:
     """:func:`savgol_smooth_many` one block of rows at a time: ``(start, stop, outputs)``.
 
@@ -183,12 +185,21 @@ def savgol_smooth_blocks(
     holds it whole. Interior blocks are the overlap-save blocks: transformed a few at a time
     straight from ``x`` (only a group that runs past the end is copied and zero-padded), so
     the working set is a fixed few MiB whatever the length, and smaller for a short signal.
+
+    ``part`` of ``parts`` (``0 <= part < parts``) yields only that share of the blocks: the
+    shares of ``part = 0 .. parts - 1`` are disjoint and together cover the rows once, with
+    the same values, so threads can filter one signal in parallel (numpy and scipy's FFT
+    release the GIL), each drawing its own share.
     """
+    if not 0 <= part < parts:
+        raise ValueError(f"part must be in [0, parts), got part={part}, parts={parts}")
     values = _centred_input(x, window=window, order=order, derivs=derivs, delta_s=delta_s)
     n = values.shape[0]
     if n == 0:
         return
     if n < 2 * window or window < 3:
+        if part != 0:
+            return
         yield (
             0,
             n,
@@ -201,8 +212,13 @@ def savgol_smooth_blocks(
     half = (window - 1) // 2
     # the ends: the polynomial of the first or last full window (savgol_smooth's values)
     head, tail = values[:window], values[n - window :]
-    for lo, rows, kept in ((0, head, slice(None, half)), (n - half, tail, slice(-half, None))):
-        yield lo, lo + half, tuple(_direct(rows, window, order, d, delta_s)[kept] for d in derivs)
+    if part == 0:
+        for lo, rows, kept in ((0, head, slice(None, half)), (n - half, tail, slice(-half, None))):
+            yield (
+                lo,
+                lo + half,
+                tuple(_direct(rows, window, order, d, delta_s)[kept] for d in derivs),
+            )
     nfft = max(_FFT_LENGTH, 2 * window)
     step = nfft - window + 1  # outputs per block
     channels = values.shape[1:]
@@ -225,7 +241,10 @@ def savgol_smooth_blocks(
     inside = max(0, (n - nfft) // step + 1)  # blocks that end within x
     group = max(1, _FFT_GROUP_VALUES // (nfft * max(width, 1)))
     product: np.ndarray | None = None
-    for g0 in range(0, blocks, group):
+    # this part's share: a contiguous run of the groups
+    starts = range(0, blocks, group)
+    share = -(-len(starts) // parts)
+    for g0 in starts[part * share : (part + 1) * share]:
         g1 = min(blocks, g0 + group)
         if g1 <= inside:
             src, first = values, g0 * step
