@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.signal import savgol_filter
 
 from rimless.detect.phasemap import BINS
 from rimless.detect.template import (
@@ -195,3 +196,19 @@ def test_classify_template_negative_end_then_the_air_level() -> None:
     shallow = np.concatenate([np.full(20, 1.0), np.full(25, -0.02), np.zeros(51)])
     lab = classify_template(shallow, th, crossing_scale_bins=1.0, dip_scale_bins=1.0)
     np.testing.assert_array_equal(lab[21:], 0)
+
+
+def test_smooth_template_windows_are_scipys_savgol_filter_bit_for_bit() -> None:
+    # the wider smoothings are Savitzky-Golay of order 2 in wrap mode, exactly as
+    # scipy.signal.savgol_filter computes them (the coefficients cached per window)
+    rng = np.random.default_rng(3)
+    bump = np.sin(np.linspace(0.0, 2.0 * math.pi, BINS, endpoint=False))
+    seen = set()
+    for noise in np.geomspace(1e-3, 10.0, 40):
+        mean = bump + rng.normal(0.0, noise, BINS)
+        t, _, window = smooth_template(mean, np.full(BINS, noise))
+        seen.add(window)
+        if window > 3:
+            np.testing.assert_array_equal(t, savgol_filter(mean, window, 2, mode="wrap"))
+    # (5 is never chosen at 96 bins: its noise factor, 0.70, is above [1, 2, 1] / 4's 0.61)
+    assert {9, 17, 33} <= seen

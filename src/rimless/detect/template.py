@@ -23,7 +23,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.signal import savgol_coeffs, savgol_filter
+from scipy.ndimage import convolve1d
+from scipy.signal import savgol_coeffs
 
 __all__ = [
     "MAP_K_SIGMA",
@@ -70,7 +71,9 @@ spoke period): a template whose noise is comparable with its contact bump (curre
 few visits) is otherwise split into runs of noise."""
 SMOOTH_WINDOWS = (5, 9, 17, 33)
 """The Savitzky-Golay (order 2) windows tried, in bins; the last one also measures the
-structure (a third of the spoke period at 96 bins)."""
+structure (a third of the spoke period at 96 bins). Five bins pass more noise (a factor of 0.70)
+than ``[1, 2, 1] / 4`` (0.61), so at 96 bins 5 is never chosen; it is the widest window, and so
+the fallback, only for templates of 5 to 8 bins."""
 SMOOTH_NOISE = math.sqrt(6.0) / 4.0
 """The factor by which the ``[1, 2, 1] / 4`` smoothing scales independent noise per bin."""
 
@@ -88,12 +91,34 @@ def _rotation(b: int) -> tuple[np.ndarray, np.ndarray]:
 _NEIGHBOURS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
+def _coefficients(window: int) -> np.ndarray:
+    # the Savitzky-Golay (order 2) smoothing coefficients over `window` bins, in convolution
+    # order (cached per window: scipy.signal.savgol_filter computes them by least squares on
+    # every call, which cost more than the rest of a template's classification)
+    got = _COEFFICIENTS.get(window)
+    if got is None:
+        got = np.asarray(savgol_coeffs(window, 2), dtype=np.float64)
+        got.setflags(write=False)
+        _COEFFICIENTS[window] = got
+    return got
+
+
+_COEFFICIENTS: dict[int, np.ndarray] = {}
+
+
+def _savgol_wrap(values: np.ndarray, window: int) -> np.ndarray:
+    # scipy.signal.savgol_filter(values, window, 2, mode="wrap"), bit for bit: the same
+    # coefficients, convolved circularly as it does (scipy.ndimage.convolve1d)
+    out: np.ndarray = convolve1d(values, _coefficients(window), mode="wrap")
+    return out
+
+
 def _noise_factor(window: int) -> float:
     # the factor by which a Savitzky-Golay (order 2) smoothing over `window` bins scales white
     # noise: the root sum of squares of its coefficients
     got = _NOISE_FACTORS.get(window)
     if got is None:
-        got = float(np.sqrt(np.sum(savgol_coeffs(window, 2) ** 2)))
+        got = float(np.sqrt(np.sum(_coefficients(window) ** 2)))
         _NOISE_FACTORS[window] = got
     return got
 
@@ -117,7 +142,7 @@ def smooth_template(mean: np.ndarray, se: np.ndarray) -> tuple[np.ndarray, float
     if not windows:
         return base, SMOOTH_NOISE, 3
     se_med = small_median(se)
-    wide = savgol_filter(mean, windows[-1], 2, mode="wrap")
+    wide = _savgol_wrap(mean, windows[-1])
     allowed = SMOOTH_BAND_FRACTION * float(wide.max() - wide.min())
     if MAP_K_SIGMA * SMOOTH_NOISE * se_med <= allowed:
         return base, SMOOTH_NOISE, 3
@@ -126,7 +151,7 @@ def smooth_template(mean: np.ndarray, se: np.ndarray) -> tuple[np.ndarray, float
     )
     if window == windows[-1]:
         return wide, _noise_factor(window), window
-    smoothed: np.ndarray = savgol_filter(mean, window, 2, mode="wrap")
+    smoothed = _savgol_wrap(mean, window)
     return smoothed, _noise_factor(window), window
 
 
