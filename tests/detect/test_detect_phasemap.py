@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from rimless.detect import phasemap
-from rimless.detect.phasemap import BINS, PhaseMap
+from rimless.detect.phasemap import BINS, PhaseMap, hold_air_phase
 from rimless.detect.template import flat_level, low_flat_level
 
 N = 3
@@ -398,3 +398,64 @@ def test_ours_standing_wheel_is_not_lifted_off_as_its_holding_current_settles() 
     out = OursCore(load_params(None), ["01"], delta_s=DT).process(block).contact[:, 0]
     assert out[pos.size - 1] == 1  # in contact when it stops
     np.testing.assert_array_equal(out[pos.size :], 1)
+
+
+def test_hold_air_phase_known_answer() -> None:
+    # old: air 0-29, stance 30-62, air 63-95; the new classification starts the stance at 20
+    old = [0] * 30 + [1] * 33 + [0] * 33
+    old_dec = [True] * 96
+    new = [0] * 20 + [1] * 43 + [0] * 33
+    new_dec = [False] * 96
+    # in the air at bin 25: held to the old touchdown at 30, the rest is the new labels
+    # (the bins behind the wheel take the new labels: it has passed them)
+    lab, dec = hold_air_phase(old, old_dec, new, new_dec, at=25, step=1, max_bins=24)
+    assert lab == [0] * 20 + [1] * 5 + [0] * 5 + [1] * 33 + [0] * 33
+    assert dec == [False] * 25 + [True] * 5 + [False] * 66
+    # at most max_bins bins
+    lab, dec = hold_air_phase(old, old_dec, new, new_dec, at=22, step=1, max_bins=3)
+    assert lab == [0] * 20 + [1] * 2 + [0] * 3 + [1] * 38 + [0] * 33
+    # backwards rotation: the old air phase is held the other way, across the wrap
+    new_back = [1] * 10 + [0] * 86
+    lab, _ = hold_air_phase(old, old_dec, new_back, new_dec, at=3, step=-1, max_bins=8)
+    assert lab == [0] * 4 + [1] * 6 + [0] * 86
+    # a stance in progress, or no new contact at the angle: the new labels as they are
+    for at, labels in ((40, [0] * 96), (10, [0] * 96), (40, new)):
+        got, _ = hold_air_phase(old, old_dec, labels, new_dec, at=at, step=1, max_bins=24)
+        assert got == labels
+
+
+@pytest.mark.parametrize("held", [True, False])
+def test_phase_map_refresh_never_starts_a_stance_mid_air(
+    held: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # a gait whose touchdown angle drifts earlier, with noise as large against the contact
+    # amplitude as at current gain 0.1: its reclassifications move the touchdown bin while the
+    # wheel is in the air; the label at the wheel's angle must not go from air to contact by a
+    # reclassification (only by the wheel turning into a stance)
+    if not held:
+        monkeypatch.setattr(
+            phasemap, "hold_air_phase", lambda _o, _od, lab, dec, **_k: (list(lab), list(dec))
+        )
+    rng = np.random.default_rng(2)
+    cycles, spc = 60, BINS
+    k = np.arange(cycles * spc)
+    pos = (k + 0.5) * PERIOD / spc
+    frac = np.mod(pos, PERIOD) / PERIOD
+    start = 0.3 - 0.15 * k / k.size  # the touchdown drifts from 30 % to 15 % of the period
+    z = (frac >= start) & (frac < 0.65)
+    cur = 0.2 + np.where(z, 1.0 - 1.6 * (frac - start) / (0.65 - start), 0.0)
+    cur = cur + rng.normal(0.0, 0.4, k.size)
+    pm = PhaseMap(1, N, crossing_margin=3.0)
+    before = pm.labels[0]
+    started_mid_air = 0
+    for i in range(pos.size):
+        _run_step(pm, pos, cur, i, sigma=0.4)
+        after = pm.labels[0]
+        j = int(pm.bin_of(pos[i : i + 1])[0])
+        if before[j] == 0 and after[j] == 1:
+            started_mid_air += 1
+        before = after
+    if held:
+        assert started_mid_air == 0
+    else:
+        assert started_mid_air > 0

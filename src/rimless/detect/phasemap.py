@@ -17,7 +17,8 @@ too few of them (it follows the decisions and may have locked off the air), the 
 template's longest flat stretch, if it is longer than a contact curve can stay in a band, else
 the template's median. :meth:`PhaseMap.low_flat_level` is the template's flat bottom
 (:func:`rimless.detect.template.low_flat_level`): ``ours`` moves a per-sample air level locked
-above the air there.
+above the air there. A new classification does not start a stance in the middle of an air
+phase (:func:`hold_air_phase`): the air phase in progress keeps its old touchdown angle.
 
 Reliability is a sequential test of the template against each new sample (a one-sided CUSUM of
 the normalised squared prediction error ``e^2 / s^2``, ``s^2`` the noise variance of the sample
@@ -79,6 +80,7 @@ __all__ = [
     "REFRESH_PER_SPOKE",
     "RELEARN_SPOKES",
     "PhaseMap",
+    "hold_air_phase",
 ]
 
 BINS = 96
@@ -146,6 +148,44 @@ RELEARN_SPOKES = 1.0
 """After an alarm the map is used again once it has fitted for this many spoke periods."""
 REFRESH_PER_SPOKE = 4
 """The template is re-classified this many times per spoke period turned (one wheel a tick)."""
+
+
+def hold_air_phase(
+    old_labels: Sequence[int],
+    old_decisive: Sequence[bool],
+    labels: Sequence[int],
+    decisive: Sequence[bool],
+    *,
+    at: int,
+    step: int,
+    max_bins: int,
+) -> tuple[list[int], list[bool]]:
+    """New template labels with the air phase in progress kept to its touchdown.
+
+    Where the old labels say air at bin ``at`` (the wheel's angle) and the new ones contact, the
+    old labels and decisive flags stay in force from ``at`` onwards, in the order of rotation
+    (``step`` = +1 or -1 bins), up to the old labels' touchdown and for at most ``max_bins``
+    bins (``PhaseMap`` passes a refresh interval, so the hold ends before the next
+    classification); elsewhere, and everywhere when the label at ``at`` does not go from air
+    to contact, the new ones. A classification of a template that moves within its noise
+    would otherwise start a stance in the middle of an air phase (at gain 0.1 most of the
+    false touchdowns of the benchmark suite's driving cases came with one); a touchdown
+    earlier than the old labels' is still seen in the current (:mod:`rimless.detect.ours`
+    publishes the state machine's stance over the map's air). Bins are circular.
+    """
+    new_labels = list(labels)
+    new_decisive = list(decisive)
+    b = len(new_labels)
+    if old_labels[at] != 0 or new_labels[at] != 1:
+        return new_labels, new_decisive
+    k = at
+    for _ in range(max_bins):
+        if old_labels[k] != 0:
+            break
+        new_labels[k] = 0
+        new_decisive[k] = old_decisive[k]
+        k = (k + step) % b
+    return new_labels, new_decisive
 
 
 _Values: TypeAlias = Sequence[float] | npt.NDArray[np.floating]
@@ -505,6 +545,9 @@ class PhaseMap:
         """Classify wheel ``i``'s template (air level ``level``) in the order of rotation."""
         band = MAP_BAND_FRACTION * amp
         slot = 2 * i + (direction < 0.0)
+        # the labels in force, if of this direction of rotation (_install)
+        same = self._known[i] and (self._order_dir[i] < 0.0) == (direction < 0.0)
+        old = (self._labels[i], self._decisive[i]) if same else None
         self._since[i] = 0.0
         self._order_dir[i] = direction
         f = np.exp((np.array(self._stamp[slot]) - self._turned[i]) * self._decay_per_rad)
@@ -537,8 +580,7 @@ class PhaseMap:
         transfer = self._sweep[i] + window
         # no structure beyond the template's own noise: a wheel in the air, whatever the level
         if float(t.max() - t.min()) <= 2.0 * small_median(th):
-            self._labels[i] = [0] * self.bins
-            self._decisive[i] = [w_min >= FLAT_VISITS] * self.bins
+            self._install(i, [0] * self.bins, [w_min >= FLAT_VISITS] * self.bins, old, direction)
             self._known[i] = True
             self._level[i] = small_median(t)
             self._level_ok[i] = True
@@ -595,6 +637,29 @@ class PhaseMap:
         # against the template's own amplitude, or the template has no structure at all
         a_t = float(np.abs(t - level).max())
         self.peak[i] = a_t
-        self._decisive[i] = ((lab == 1) | (th <= AIR_FRACTION * a_t)).tolist()
-        self._labels[i] = lab.tolist()
+        decisive = ((lab == 1) | (th <= AIR_FRACTION * a_t)).tolist()
+        self._install(i, lab.tolist(), decisive, old, direction)
         self._known[i] = True
+
+    def _install(
+        self,
+        i: int,
+        labels: list[int],
+        decisive: list[bool],
+        old: tuple[list[int], list[bool]] | None,
+        direction: float,
+    ) -> None:
+        # wheel i's new labels, the air phase in progress held to its touchdown
+        # (hold_air_phase) if the old labels are of this direction
+        if old is not None:
+            labels, decisive = hold_air_phase(
+                old[0],
+                old[1],
+                labels,
+                decisive,
+                at=self._bin_prev[i],
+                step=-1 if direction < 0.0 else 1,
+                max_bins=max(self.bins // REFRESH_PER_SPOKE, 1),
+            )
+        self._labels[i] = labels
+        self._decisive[i] = decisive
