@@ -9,16 +9,22 @@ from rimless.signal import savgol as savgol_module
 from rimless.signal import savgol_smooth, savgol_smooth_blocks, savgol_smooth_many
 
 
-@pytest.mark.parametrize("n", [0, 1, 50, 101, 102, 4095, 4096, 4097, 12_345])
-def test_blocks_cover_every_row_once_and_equal_the_whole(n: int) -> None:
-    x = np.random.default_rng(n).standard_normal((n, 2))
+@pytest.mark.parametrize("n", [0, 1, 50, 101, 102, 4095, 4096, 4097, 12_345, 40_000])
+@pytest.mark.parametrize("parts", [1, 2, 3, 16])
+def test_blocks_cover_every_row_once_and_equal_the_whole(n: int, parts: int) -> None:
+    # drawn whole, or in shares as threads filtering one signal together draw them: every row
+    # once, with savgol_smooth_many's values
+    x = np.random.default_rng(n + parts).standard_normal((n, 2))
     whole = savgol_smooth_many(x, derivs=(0, 1), delta_s=0.01)
     seen = np.zeros(n, dtype=int)
     got = [np.full_like(x, np.nan) for _ in range(2)]
-    for lo, hi, ys in savgol_smooth_blocks(x, derivs=(0, 1), delta_s=0.01):
-        seen[lo:hi] += 1
-        for out, y in zip(got, ys, strict=True):
-            out[lo:hi] = y
+    for part in range(parts):
+        for lo, hi, ys in savgol_smooth_blocks(
+            x, derivs=(0, 1), delta_s=0.01, part=part, parts=parts
+        ):
+            seen[lo:hi] += 1
+            for out, y in zip(got, ys, strict=True):
+                out[lo:hi] = y
     assert (seen == 1).all()
     for g, w in zip(got, whole, strict=True):
         np.testing.assert_array_equal(g, w)
@@ -35,27 +41,6 @@ def test_grouping_and_memory_layout_do_not_change_a_bit(monkeypatch: pytest.Monk
             got = savgol_smooth_many(layout, derivs=(1, 0), delta_s=0.01)
             np.testing.assert_array_equal(got[0], want[1])
             np.testing.assert_array_equal(got[1], want[0])
-
-
-@pytest.mark.parametrize("n", [0, 50, 101, 4097, 40_000])
-@pytest.mark.parametrize("parts", [2, 3, 16])
-def test_parts_share_the_blocks_between_them_and_change_no_bit(n: int, parts: int) -> None:
-    # what threads filtering one signal together draw: disjoint shares that cover every row
-    # once, with the single caller's values
-    x = np.random.default_rng(n + parts).standard_normal((n, 3))
-    whole = savgol_smooth_many(x, derivs=(0, 1), delta_s=0.01)
-    seen = np.zeros(n, dtype=int)
-    got = [np.full_like(x, np.nan) for _ in range(2)]
-    for part in range(parts):
-        for lo, hi, ys in savgol_smooth_blocks(
-            x, derivs=(0, 1), delta_s=0.01, part=part, parts=parts
-        ):
-            seen[lo:hi] += 1
-            for out, y in zip(got, ys, strict=True):
-                out[lo:hi] = y
-    assert (seen == 1).all()
-    for g, w in zip(got, whole, strict=True):
-        np.testing.assert_array_equal(g, w)
 
 
 @pytest.mark.parametrize(("part", "parts"), [(-1, 2), (2, 2), (0, 0)])
