@@ -165,8 +165,8 @@ def hold_air_phase(
     Where the old labels say air at bin ``at`` (the wheel's angle) and the new ones contact, the
     old labels and decisive flags stay in force from ``at`` onwards, in the order of rotation
     (``step`` = +1 or -1 bins), up to the old labels' touchdown and for at most ``max_bins``
-    bins (``PhaseMap`` passes a refresh interval, so the hold ends before the next
-    classification); elsewhere, and everywhere when the label at ``at`` does not go from air
+    bins (``PhaseMap`` passes a refresh interval, so the hold ends about when the next
+    classification comes); elsewhere, and everywhere when the label at ``at`` does not go from air
     to contact, the new ones. A classification of a template that moves within its noise
     would otherwise start a stance in the middle of an air phase (at current gain 0.1, 55 of
     the 91 false touchdowns of the benchmark suite's driving cases came within a sample of a

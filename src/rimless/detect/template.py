@@ -94,7 +94,7 @@ _NEIGHBOURS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 def _coefficients(window: int) -> np.ndarray:
     # the Savitzky-Golay (order 2) smoothing coefficients over `window` bins, in convolution
     # order (cached per window: scipy.signal.savgol_filter computes them by least squares on
-    # every call, which cost more than the rest of a template's classification)
+    # every call, which cost about a third of a template's classification)
     got = _COEFFICIENTS.get(window)
     if got is None:
         got = np.asarray(savgol_coeffs(window, 2), dtype=np.float64)
