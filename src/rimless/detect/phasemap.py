@@ -20,6 +20,14 @@ the template's median. :meth:`PhaseMap.low_flat_level` is the template's flat bo
 above the air there. A new classification does not start a stance in the middle of an air
 phase (:func:`hold_air_phase`): the air phase in progress keeps its old touchdown angle.
 
+What is classified is the wheel's template pooled with the other wheels'
+(:func:`rimless.detect.pooling.pool_templates`): every wheel walks the same gait at its own
+encoder angle, load and offset, so the others', aligned and scaled, are further measurements of
+the same bins. Only wheels that turn the same way and whose map fits their own current
+(reliable) are peers. A noisy template (current gain 0.1) takes its edges from every wheel; a
+clean one keeps its own (its precision outweighs the peers', whose shape difference counts as
+their noise). The fit test stays with the wheel's own template and its own noise.
+
 Reliability is a sequential test of the template against each new sample (a one-sided CUSUM of
 the normalised squared prediction error ``e^2 / s^2``, ``s^2`` the noise variance of the sample
 and of the template plus the square of a band half-width; an outlier beyond ``OUTLIER_SIGMAS``
@@ -49,6 +57,7 @@ from typing import TypeAlias
 import numpy as np
 import numpy.typing as npt
 
+from rimless.detect.pooling import pool_templates
 from rimless.detect.template import (
     MAP_K_SIGMA,
     SMOOTH_NOISE,
@@ -57,6 +66,7 @@ from rimless.detect.template import (
     flat_run_level,
     longest_flat_run,
     low_flat_run_level,
+    run_trends,
     small_median,
     smooth_template,
 )
@@ -116,8 +126,11 @@ OFFSET_SPOKES = 0.25
 fit test tolerates (drift is slow; a lost or new gravity curve changes within the period)."""
 FLAT_FAR_SPAN = 0.5
 """A flat stretch far from the per-sample air level is the air if it spans more than this
-fraction of the spoke period: the negative end of a stance (foot upright to liftoff) spans at
-most ``pi / n``, half the period, and a gravity curve is not flat over all of it."""
+fraction of the spoke period and has no trend: the negative end of a stance (foot upright to
+liftoff) spans at most ``pi / n``, half the period, and a gravity curve is not flat over all of
+it (it descends: a synchronous gait at 0.25 rad/s and current gain 0.1, whose wheels never
+leave the ground, had a pooled template's 53-bin negative half taken as the air, and a fifth of
+a wheel's samples published air)."""
 LOW_FLAT_FRACTION = 0.25
 """A flat bottom of the template (:func:`rimless.detect.template.low_flat_level`) is the air if
 it spans more than this fraction of the spoke period."""
@@ -239,6 +252,7 @@ class PhaseMap:
         self._pace = [0.0] * (2 * motors)
         self._pace_w = [0.0] * (2 * motors)
         self._step_rad = [0.0] * motors
+        self._sigma = [0.0] * motors  # the per-sample noise of the last sample learnt
         # whether the other wheels carry the load while wheel i's current is at its lowest
         # (set by the caller, rimless.detect.ours): its flat bottom may then be the air below
         # zero (low_flat_level's floor)
@@ -430,6 +444,7 @@ class PhaseMap:
                 continue
             xi = float(x[i])
             sig = float(sigma[i])
+            self._sigma[i] = sig
             turned = self._turned[i]
             sgn = 1 if direction[i] >= 0.0 else -1
             slot = 2 * i + (sgn < 0)
@@ -551,27 +566,34 @@ class PhaseMap:
         old = (self._labels[i], self._decisive[i]) if same else None
         self._since[i] = 0.0
         self._order_dir[i] = direction
-        f = np.exp((np.array(self._stamp[slot]) - self._turned[i]) * self._decay_per_rad)
-        w = np.array(self._w[slot]) * f
-        w_min = float(w.min())
-        if w_min < MIN_VISITS:
+        own = self._standard_error(i, slot, sigma)
+        if own is None:
             self._known[i] = False
             self._level_ok[i] = False
             return
-        w_sq = np.array(self._w2[slot]) * f * f
-        spread = np.sqrt(np.maximum(np.array(self._var[slot]), sigma * sigma))
-        se = spread * np.sqrt(w_sq) / w
+        se, w_min = own
+        # pooled with the templates of the other wheels that turn the same way and whose map
+        # fits their current (pool_templates: the same gait at other angles; a noisy
+        # template's edges from every wheel, a clean one's its own)
+        peers = []
+        for j in range(self.m):
+            peer_slot = 2 * j + (direction < 0.0)
+            if j == i or self._slot[j] != peer_slot or not self._reliable(j):
+                continue
+            got = self._standard_error(j, peer_slot, self._sigma[j])
+            if got is not None:
+                peers.append((np.array(self._mu[peer_slot]), got[0]))
+        mi, se_pooled = pool_templates(np.array(self._mu[slot]), se, peers)
         # smoothed over neighbouring bins (circular): [1, 2, 1] / 4, noise x sqrt(6) / 4, or
         # wider where the template's noise needs it (smooth_template)
-        mi = np.array(self._mu[slot])
-        t, noise_factor, window = smooth_template(mi, se)
+        t, noise_factor, window = smooth_template(mi, se_pooled)
         self._smoothed[slot] = t.tolist()
-        th = np.maximum((MAP_K_SIGMA * noise_factor) * se, band)
+        th = np.maximum((MAP_K_SIGMA * noise_factor) * se_pooled, band)
         self._th[slot] = th.tolist()
         self._flat_runs[slot] = None
         # the fit test's band: the template's own noise band at the [1, 2, 1] / 4 smoothing,
-        # whatever smoothing the classification needed (a wider one narrows the band, and the
-        # test would alarm on the noise it smooths away)
+        # whatever smoothing (and pooling) the classification needed (a wider one, or the
+        # peers, narrow the band, and the test would alarm on the noise they take away)
         self._th_fit[slot] = np.maximum((MAP_K_SIGMA * SMOOTH_NOISE) * se, band).tolist()
         slope = max(amp, band, 1e-300) / self._sin_pin
         scale = self.crossing_margin * 2.0 / slope / self.bin_rad
@@ -604,10 +626,14 @@ class PhaseMap:
             if flat is None:
                 # a flat stretch longer than a stance's half from the foot upright to liftoff
                 # can be (pi / n, half the spoke period) is the air wherever its level is: the
-                # per-sample level is then locked off the air (it follows the decisions)
-                flat = flat_run_level(
-                    t, self._flat_run(slot, t, th), min_bins=FLAT_FAR_SPAN * self.bins
-                )
+                # per-sample level is then locked off the air (it follows the decisions); not
+                # if it trends (its first and last thirds half a band apart, as for the
+                # template's flat bottom): a shallow gravity curve that never leaves the
+                # ground (a slow synchronous gait whose load is shared) descends along it
+                run = self._flat_run(slot, t, th)
+                flat = flat_run_level(t, run, min_bins=FLAT_FAR_SPAN * self.bins)
+                if flat is not None and run_trends(t, run, by=0.5 * band_th):
+                    flat = None
             if flat is None:
                 # a flat bottom at zero or above: the air of a contact bump without a negative end
                 # (below zero too while the other wheels carry the load when this one is at its
@@ -641,6 +667,19 @@ class PhaseMap:
         decisive = ((lab == 1) | (th <= AIR_FRACTION * a_t)).tolist()
         self._install(i, lab.tolist(), decisive, old, direction)
         self._known[i] = True
+
+    def _standard_error(self, i: int, slot: int, sigma: float) -> tuple[np.ndarray, float] | None:
+        # the standard error of each bin of wheel i's template `slot` (the bin's spread over
+        # its visits, at least the per-sample noise `sigma`, over its effective visits) and
+        # the least weight of a bin; None while a bin holds less than MIN_VISITS
+        f = np.exp((np.array(self._stamp[slot]) - self._turned[i]) * self._decay_per_rad)
+        w = np.array(self._w[slot]) * f
+        w_min = float(w.min())
+        if w_min < MIN_VISITS:
+            return None
+        w_sq = np.array(self._w2[slot]) * f * f
+        spread = np.sqrt(np.maximum(np.array(self._var[slot]), sigma * sigma))
+        return spread * np.sqrt(w_sq) / w, w_min
 
     def _install(
         self,

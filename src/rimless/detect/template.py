@@ -41,6 +41,7 @@ __all__ = [
     "longest_flat_run",
     "low_flat_level",
     "low_flat_run_level",
+    "run_trends",
     "small_median",
     "smooth_template",
 ]
@@ -407,6 +408,12 @@ def _longest_run(mask: np.ndarray) -> np.ndarray | None:
     k = int(np.argmax(stops - starts))
     idx: np.ndarray = (np.arange(int(starts[k]), int(stops[k])) + shift) % b
     return idx
+
+
+def run_trends(template: np.ndarray, run: np.ndarray, *, by: float) -> bool:
+    """Whether the means of the template over the first and last thirds of ``run`` (bins in
+    the order of rotation) differ by more than ``by``: a ramp, not a flat stretch."""
+    return _trends(template, run, by)
 
 
 def _trends(template: np.ndarray, run: np.ndarray, by: float) -> bool:
