@@ -48,25 +48,26 @@ faster than numpy calls on arrays of that size).
 
 Gait-phase prior (:mod:`rimless.detect.phasemap`): on a periodic gait the contact state is a
 function of the encoder angle modulo the spoke period. A per-wheel template of ``sgn(w) I`` over
-that angle (exponentially forgotten per spoke period turned) is classified with the same physics
-and tested against every new sample; while it predicts the current, its label at the wheel's
-angle is published where it is decisive (contact bins; air bins where a standing spoke would
-have shown), so transitions follow the learnt angles with no measurement latency; elsewhere, and
-whenever the fit test has alarmed within the last spoke period (a lifted wheel, an obstacle,
-irregular ground, a reversal), the state machine above is published, except where it says air
-while the known template labels the angle contact and predicts the current (within
-``K_SIGMA`` of the fit test's spread): contact is published there (on rough ground the
-machine's air inside a learnt stance is more often a stance whose load the other wheels took).
-Nor is the map's air published where the residual has stayed above ``STANCE_BANDS`` bands for
-``STANCE_CONFIRM_S``: the current shows a stance there that the template places elsewhere (a
-liftoff later than the learnt angle), and the machine publishes it.
+that angle (exponentially forgotten per spoke period turned) is classified with the same
+physics, pooled with the other wheels' templates (:mod:`rimless.detect.pooling`: the same gait
+at other angles, loads and offsets), and tested against every new sample; while it predicts the
+current, its label at the wheel's angle is published where it is decisive (contact bins; air
+bins where a standing spoke would have shown), so transitions follow the learnt angles with no
+measurement latency; elsewhere, and whenever the fit test has alarmed within the last spoke
+period (a lifted wheel, an obstacle, irregular ground, a reversal), the state machine above is
+published, except where it says air while the known template labels the angle contact and
+predicts the current (within ``K_SIGMA`` of the fit test's spread): contact is published there
+(on rough ground the machine's air inside a learnt stance is more often a stance whose load the
+other wheels took). Nor is the map's air published where the residual has stayed above
+``STANCE_BANDS`` bands for ``STANCE_CONFIRM_S``: the current shows a stance there that the
+template places elsewhere (a liftoff later than the learnt angle), and the machine publishes it.
 A template with no structure beyond its own noise is a wheel in the air. Where the map is
 published, the state machine adopts its decision, and the air level ``b`` follows the current
 wherever the map says air (so neither can lock off the air while the machine is held in
 contact). A wheel whose residual stays in the band for a spoke period turned while its template
 expects a stance beyond ``QUIET_PEAK_BANDS`` bands is off its gait (lifted or hanging free after
-driving): the template's contact is not published, and its memory is scaled by
-``QUIET_FORGET`` once per such period, until the residual leaves the band again.
+driving): the template's contact is not published, and its memory is scaled by ``QUIET_FORGET``
+once per such period, until the residual leaves the band again.
 
 Unlocking the air level: ``b`` only follows the current in published air inside the band, so a
 level set too high (the warm-up period was all contact, e.g. a positive contact bump without a
