@@ -25,6 +25,7 @@ from rimless.detect.edges import refine_edges, snap_edges
 from rimless.detect.modelterms import gravity_shape, spoke_deviation_rad
 from rimless.detect.ours import OursCore, decide_again, decide_offline
 from rimless.detect.phasemap import PhaseMap
+from rimless.detect.pooling import align_peer, pool_templates
 from rimless.detect.result import DetectionResult, DetectionTraces
 from rimless.detect.shortcontact import ShortContactFilter, short_contact_filter
 from rimless.detect.stream import DelayLine, StreamingDetector, StreamInput, StreamOutput
@@ -57,6 +58,7 @@ __all__ = [
     "ThesisFrontEnd",
     "ThesisSettings",
     "WheelCalibration",
+    "align_peer",
     "calibrate",
     "calibrated_currents",
     "classify_template",
@@ -66,6 +68,7 @@ __all__ = [
     "flat_level",
     "gravity_shape",
     "load_calibration",
+    "pool_templates",
     "recording_head",
     "refine_edges",
     "save_calibration",
