@@ -92,6 +92,26 @@ def test_pool_templates_keeps_a_clean_templates_own_edge() -> None:
     assert np.max(np.abs(pooled[edge] - own[edge])) < 3.0 * 0.01
 
 
+def test_pool_templates_in_phase_peers_do_not_average_the_shared_spread() -> None:
+    # the same gait on three peers; the template's error is all spread over visits beyond the
+    # sensor noise (the rover's own motion): a peer visiting the aligned bins at the same time
+    # shares it, one half a period away does not
+    own, se = _shape(), np.full(BINS, 0.1)
+    peers = [(np.roll(own, s), np.full(BINS, 0.1)) for s in (11, 48, 80)]
+    shifts = [(BINS - s) % BINS for s in (11, 48, 80)]  # align_peer's shifts of these peers
+    half = [(s + BINS // 2) % BINS for s in shifts]
+    _, apart = pool_templates(own, se, peers, shared_se=se, same_time_shifts=half)
+    _, together = pool_templates(own, se, peers, shared_se=se, same_time_shifts=shifts)
+    _, nothing_shared = pool_templates(own, se, peers, same_time_shifts=shifts)
+    np.testing.assert_array_equal(apart, nothing_shared)
+    assert np.all(together > apart)
+    assert np.all(together < se)
+    # a shift within PEER_PHASE_FRACTION of the period is in phase too
+    near = [s + 3 for s in shifts]
+    _, close = pool_templates(own, se, peers, shared_se=se, same_time_shifts=near)
+    np.testing.assert_array_equal(close, together)
+
+
 _values = st.lists(
     st.floats(min_value=-1.0, max_value=1.0, allow_nan=False), min_size=24, max_size=24
 )
@@ -168,7 +188,7 @@ def test_phase_map_pools_the_wheels_of_a_noisy_gait(
     # gain 0.1: pooled, the map's labels are right more often than each wheel's own; with the
     # pooling monkeypatched out the same run is worse, so the test can fail
     if not pooled:
-        monkeypatch.setattr(phasemap, "pool_templates", lambda mean, se, _peers: (mean, se))
+        monkeypatch.setattr(phasemap, "pool_templates", lambda mean, se, _peers, **_k: (mean, se))
     errors = _map_errors(6, noise=0.5)
     if pooled:
         assert errors < 0.05, errors

@@ -571,11 +571,13 @@ class PhaseMap:
             self._known[i] = False
             self._level_ok[i] = False
             return
-        se, w_min = own
+        se, se_sensor, w_min = own
         # pooled with the templates of the other wheels that turn the same way and whose map
         # fits their current (pool_templates: the same gait at other angles; a noisy
-        # template's edges from every wheel, a clean one's its own)
+        # template's edges from every wheel, a clean one's its own; a wheel in phase with
+        # this one shares the spread beyond the sensor noise, the rover's own motion)
         peers = []
+        same_time = []
         for j in range(self.m):
             peer_slot = 2 * j + (direction < 0.0)
             if j == i or self._slot[j] != peer_slot or not self._reliable(j):
@@ -583,7 +585,14 @@ class PhaseMap:
             got = self._standard_error(j, peer_slot, self._sigma[j])
             if got is not None:
                 peers.append((np.array(self._mu[peer_slot]), got[0]))
-        mi, se_pooled = pool_templates(np.array(self._mu[slot]), se, peers)
+                same_time.append((self._bin_prev[i] - self._bin_prev[j]) % self.bins)
+        mi, se_pooled = pool_templates(
+            np.array(self._mu[slot]),
+            se,
+            peers,
+            shared_se=np.sqrt(np.maximum(se * se - se_sensor * se_sensor, 0.0)),
+            same_time_shifts=same_time,
+        )
         # smoothed over neighbouring bins (circular): [1, 2, 1] / 4, noise x sqrt(6) / 4, or
         # wider where the template's noise needs it (smooth_template)
         t, noise_factor, window = smooth_template(mi, se_pooled)
@@ -668,18 +677,21 @@ class PhaseMap:
         self._install(i, lab.tolist(), decisive, old, direction)
         self._known[i] = True
 
-    def _standard_error(self, i: int, slot: int, sigma: float) -> tuple[np.ndarray, float] | None:
+    def _standard_error(
+        self, i: int, slot: int, sigma: float
+    ) -> tuple[np.ndarray, np.ndarray, float] | None:
         # the standard error of each bin of wheel i's template `slot` (the bin's spread over
-        # its visits, at least the per-sample noise `sigma`, over its effective visits) and
-        # the least weight of a bin; None while a bin holds less than MIN_VISITS
+        # its visits, at least the per-sample noise `sigma`, over its effective visits), the
+        # part of it the per-sample noise alone gives, and the least weight of a bin; None
+        # while a bin holds less than MIN_VISITS
         f = np.exp((np.array(self._stamp[slot]) - self._turned[i]) * self._decay_per_rad)
         w = np.array(self._w[slot]) * f
         w_min = float(w.min())
         if w_min < MIN_VISITS:
             return None
-        w_sq = np.array(self._w2[slot]) * f * f
+        per_visit = np.sqrt(np.array(self._w2[slot]) * f * f) / w
         spread = np.sqrt(np.maximum(np.array(self._var[slot]), sigma * sigma))
-        return spread * np.sqrt(w_sq) / w, w_min
+        return spread * per_visit, sigma * per_visit, w_min
 
     def _install(
         self,

@@ -12,12 +12,16 @@ difference of the two wheels' gaits (a front wheel's stance is shorter than a mi
 :func:`pool_templates` aligns each peer by the circular cross-correlation of the two templates
 (``scipy.fft``), scales it by least squares, and estimates the shape difference per bin as the
 excess of the squared residual over the two noises, averaged over ``PEER_MISMATCH_FRACTION`` of
-the period, plus the uncertainty of that average; it drops the bins where the peer
-contradicts the template beyond ``PEER_CONSISTENCY_SIGMAS`` (an edge the wheels place
-differently), and returns the precision-weighted mean of the template and its peers, bin by
-bin, with its standard error. A peer whose shape does not correlate with the template (a
-lifted wheel, rough ground) is not used. Where the template is clean (current gain 1), its own
-precision outweighs any peer and the edges stay its own.
+the period, plus the uncertainty of that average; it drops the bins where the peer contradicts
+the template beyond ``PEER_CONSISTENCY_SIGMAS`` (an edge the wheels place differently), and
+returns the precision-weighted mean of the template and its peers, bin by bin, with its standard
+error. A peer *in phase* with the wheel (it visits the aligned bins at the same time, as on a
+synchronous gait or within a tripod's group) shares the part of the template's error that comes
+from the rover's own motion (the spread over visits beyond the sensor noise: a body that bounces
+loads every such wheel alike), so that part is added to its variance: it averages away the
+sensor noise only. A peer whose shape does not correlate with the template (a lifted wheel,
+rough ground) is not used. Where the template is clean (current gain 1), its own precision
+outweighs any peer and the edges stay its own.
 
 Plain functions over arrays (numpy and scipy only); every constant is relative to the
 templates' own noise or bin count.
@@ -36,6 +40,7 @@ __all__ = [
     "PEER_CONSISTENCY_SIGMAS",
     "PEER_MIN_CORRELATION",
     "PEER_MISMATCH_FRACTION",
+    "PEER_PHASE_FRACTION",
     "align_peer",
     "pool_templates",
 ]
@@ -51,6 +56,12 @@ that an edge the two wheels place differently does not spread its difference ove
 period. Benchmark driving cases, online, gain 1 / 0.1 (2026-12-24, development scripts): one
 difference for the whole period 0.913 / 0.879, false touchdowns at gain 0.1 0.058; over 17 bins
 0.917 / 0.878."""
+PEER_PHASE_FRACTION = 1.0 / 8.0
+"""A peer is in phase with the wheel when its alignment shift is within this fraction of the
+spoke period of the shift at which the two wheels visit the same bins at the same time (their
+current bins' difference). Synchronous wheels align within a bin or two; a tripod's other group
+is half a period away. 1/16 and 1/4 gave the same figures (``docs/detection-log.md``,
+2026-12-24)."""
 PEER_CONSISTENCY_SIGMAS = 3.0
 """A peer bin further from the wheel's own than this many standard deviations of the two
 noises is not used (an edge the two wheels place differently, a misaligned impact peak)."""
@@ -91,7 +102,12 @@ def _align(own: np.ndarray, peers: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
 
 
 def pool_templates(
-    mean: np.ndarray, se: np.ndarray, peers: Sequence[tuple[np.ndarray, np.ndarray]]
+    mean: np.ndarray,
+    se: np.ndarray,
+    peers: Sequence[tuple[np.ndarray, np.ndarray]],
+    *,
+    shared_se: np.ndarray | None = None,
+    same_time_shifts: Sequence[int] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """A template pooled with its peers' (module docstring), and its standard error per bin.
 
@@ -100,6 +116,11 @@ def pool_templates(
         se: its standard error per bin.
         peers: the other wheels' templates and standard errors, the same bins in their own
             angles (same direction of rotation).
+        shared_se: the part of ``se`` (per bin, in quadrature) that peers in phase share: the
+            spread over visits beyond the sensor noise. None: nothing is shared.
+        same_time_shifts: per peer, the shift (``np.roll`` convention, bins) at which it
+            visits the wheel's bins at the same time; a peer whose alignment shift is within
+            ``PEER_PHASE_FRACTION`` of the period of it is in phase. None: no peer is.
 
     Without a usable peer the template and its standard error are returned unchanged.
     """
@@ -130,6 +151,11 @@ def pool_templates(
         np.stack((residual * residual - noise, noise)), window, axis=-1, mode="wrap"
     )
     mismatch = np.maximum(excess, 0.0) + math.sqrt(2.0 / window) * noise_mean
+    if shared_se is not None and same_time_shifts is not None:
+        # in phase: the rover's own motion is in the peer's error as in the template's
+        lag = (shifts - np.asarray(same_time_shifts)[use]) % b
+        in_phase = np.minimum(lag, b - lag) <= PEER_PHASE_FRACTION * b
+        mismatch = mismatch + np.where(in_phase[:, np.newaxis], shared_se * shared_se, 0.0)
     weight = 1.0 / np.maximum(peer_var + mismatch, 1e-300)
     weight[residual * residual > PEER_CONSISTENCY_SIGMAS**2 * noise] = 0.0
     denominator = precision + weight.sum(axis=0)
