@@ -112,6 +112,12 @@ def test_pool_templates_in_phase_peers_do_not_average_the_shared_spread() -> Non
     np.testing.assert_array_equal(close, together)
 
 
+def test_pool_templates_wants_one_same_time_shift_per_peer() -> None:
+    own, se = _shape(), np.full(BINS, 0.1)
+    with pytest.raises(ValueError, match="2 same-time shifts for 1 peers"):
+        pool_templates(own, se, [(own, se)], shared_se=se, same_time_shifts=[0, 1])
+
+
 _values = st.lists(
     st.floats(min_value=-1.0, max_value=1.0, allow_nan=False), min_size=24, max_size=24
 )

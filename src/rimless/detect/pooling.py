@@ -123,7 +123,14 @@ def pool_templates(
             ``PEER_PHASE_FRACTION`` of the period of it is in phase. None: no peer is.
 
     Without a usable peer the template and its standard error are returned unchanged.
+
+    Raises:
+        ValueError: ``same_time_shifts`` does not give one shift per peer.
     """
+    if same_time_shifts is not None and len(same_time_shifts) != len(peers):
+        raise ValueError(
+            f"pool_templates: {len(same_time_shifts)} same-time shifts for {len(peers)} peers"
+        )
     precision = 1.0 / np.maximum(se * se, 1e-300)
     if not peers:
         return mean, se
