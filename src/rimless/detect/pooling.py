@@ -53,9 +53,10 @@ PEER_MISMATCH_FRACTION = 1.0 / 6.0
 """The shape difference between a wheel's gait and a peer's is estimated over this fraction of
 the spoke period around each bin (17 of 96 bins): long enough to average the noise, short enough
 that an edge the two wheels place differently does not spread its difference over the whole
-period. Benchmark driving cases, online, gain 1 / 0.1 (2026-12-24, development scripts): one
-difference for the whole period 0.913 / 0.879, false touchdowns at gain 0.1 0.058; over 17 bins
-0.917 / 0.878."""
+period. Benchmark driving cases, online, gain 1 / 0.1 (2026-12-24, development scripts, a
+prototype without the consistency test and the in-phase rule): one difference for the whole
+period 0.913 / 0.879, false touchdowns at gain 0.1 0.058; over 17 bins 0.917 / 0.878
+(``docs/detection-log.md``, 2026-12-24, has every variant)."""
 PEER_PHASE_FRACTION = 1.0 / 8.0
 """A peer is in phase with the wheel when its alignment shift is within this fraction of the
 spoke period of the shift at which the two wheels visit the same bins at the same time (their
@@ -131,7 +132,6 @@ def pool_templates(
         raise ValueError(
             f"pool_templates: {len(same_time_shifts)} same-time shifts for {len(peers)} peers"
         )
-    precision = 1.0 / np.maximum(se * se, 1e-300)
     if not peers:
         return mean, se
     b = int(mean.size)
@@ -165,6 +165,7 @@ def pool_templates(
         mismatch = mismatch + np.where(in_phase[:, np.newaxis], shared_se * shared_se, 0.0)
     weight = 1.0 / np.maximum(peer_var + mismatch, 1e-300)
     weight[residual * residual > PEER_CONSISTENCY_SIGMAS**2 * noise] = 0.0
+    precision = 1.0 / np.maximum(se * se, 1e-300)
     denominator = precision + weight.sum(axis=0)
     pooled: np.ndarray = (mean * precision + (predicted * weight).sum(axis=0)) / denominator
     pooled_se: np.ndarray = 1.0 / np.sqrt(denominator)

@@ -365,7 +365,7 @@ def low_flat_run_level(
     flat = small_median(template[run])
     band = small_median(threshold)
     if (
-        _trends(template, run, 0.5 * band)
+        run_trends(template, run, by=0.5 * band)
         or flat > float(template.min()) + 2.0 * band
         or flat <= min(floor, 0.0)
     ):
@@ -390,7 +390,7 @@ def flat_level_near(
     run = _longest_run(near)
     if run is None or run.size <= min_bins:
         return None
-    if _trends(template, run, 0.5 * small_median(threshold)):
+    if run_trends(template, run, by=0.5 * small_median(threshold)):
         return None
     return small_median(template[run])
 
@@ -413,11 +413,6 @@ def _longest_run(mask: np.ndarray) -> np.ndarray | None:
 def run_trends(template: np.ndarray, run: np.ndarray, *, by: float) -> bool:
     """Whether the means of the template over the first and last thirds of ``run`` (bins in
     the order of rotation) differ by more than ``by``: a ramp, not a flat stretch."""
-    return _trends(template, run, by)
-
-
-def _trends(template: np.ndarray, run: np.ndarray, by: float) -> bool:
-    # the means of the first and last thirds of the run's bins differ by more than `by`
     third = max(run.size // 3, 1)
     return abs(float(template[run[:third]].mean()) - float(template[run[-third:]].mean())) > by
 
