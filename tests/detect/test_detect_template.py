@@ -12,6 +12,8 @@ from rimless.detect.template import (
     classify_template,
     flat_level,
     flat_level_near,
+    low_flat_level,
+    run_descends,
     smooth_template,
 )
 
@@ -129,6 +131,43 @@ def test_flat_level_finds_the_air() -> None:
     # a curve that is never flat for longer than min_bins: no air (synchronous gait)
     ramp = np.linspace(1.0, -1.0, 96)
     assert flat_level(ramp, th, min_bins=10.0) is None
+
+
+def test_run_descends_in_the_order_of_rotation() -> None:
+    frac = (np.arange(BINS) + 0.5) / BINS
+    falling = 1.0 - frac
+    run = np.arange(30, 60)
+    # its first and last thirds (bins 30-39 and 50-59) are 20 bins apart: 20 / 96 lower
+    drop = 20 / BINS
+    assert run_descends(falling, run, by=0.9 * drop, forward=True)
+    assert not run_descends(falling, run, by=1.1 * drop, forward=True)
+    # the same bins visited the other way rise: not a descent, however steep
+    assert not run_descends(falling, run, by=0.0, forward=False)
+    assert run_descends(falling[::-1], run, by=0.9 * drop, forward=False)
+    # a run across the wrap, in increasing circular order
+    wrapped = np.arange(80, 110) % BINS
+    t = np.roll(falling, 50)  # falls from bin 50 to bin 49, through the wrap
+    assert run_descends(t, wrapped, by=0.9 * drop, forward=True)
+    assert not run_descends(t, wrapped, by=0.0, forward=False)
+
+
+def test_low_flat_level_air_rising_into_a_touchdown_that_ramps_in() -> None:
+    # a stance (positive bump) on the first half of the period; the air at 0.05 on the rest,
+    # whose last fifth rises within the band into the next touchdown, whose load ramps in (a
+    # tripod taking the load over from the other group): the thirds of the flat bottom are
+    # 0.03 apart, more than half the band, but it rises, so it is still the air
+    frac = (np.arange(BINS) + 0.5) / BINS
+    t = np.where(frac < 0.5, np.sin(np.pi * frac / 0.5), 0.0)
+    t = np.where(frac > 0.8, 0.06 * (frac - 0.8) / 0.2, t) + 0.05
+    th = np.full(BINS, 0.05)
+    got = low_flat_level(t, th, min_bins=0.25 * BINS)
+    assert got is not None
+    assert abs(got - 0.05) < 1e-12
+    # turning the other way the wheel meets the same bins in the reverse order
+    back = t[::-1].copy()
+    assert low_flat_level(back, th, min_bins=0.25 * BINS, forward=False) == got
+    # but read forwards that bottom descends: a gravity curve's tail, not the air
+    assert low_flat_level(back, th, min_bins=0.25 * BINS, forward=True) is None
 
 
 def test_flat_level_near() -> None:

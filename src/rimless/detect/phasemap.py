@@ -66,7 +66,7 @@ from rimless.detect.template import (
     flat_run_level,
     longest_flat_run,
     low_flat_run_level,
-    run_trends,
+    run_descends,
     small_median,
     smooth_template,
 )
@@ -126,7 +126,8 @@ OFFSET_SPOKES = 0.25
 fit test tolerates (drift is slow; a lost or new gravity curve changes within the period)."""
 FLAT_FAR_SPAN = 0.5
 """A flat stretch far from the per-sample air level is the air if it spans more than this
-fraction of the spoke period and has no trend: the negative end of a stance (foot upright to
+fraction of the spoke period and does not descend in the order of rotation
+(:func:`rimless.detect.template.run_descends`): the negative end of a stance (foot upright to
 liftoff) spans at most ``pi / n``, half the period, and a gravity curve is not flat over all of
 it (it descends: a synchronous gait at 0.25 rad/s and current gain 0.1, whose wheels never
 leave the ground, had a pooled template's 53-bin negative half taken as the air, and a fifth of
@@ -325,7 +326,13 @@ class PhaseMap:
             return None
         t, th = got
         run = self._flat_run(self._slot[i], t, th)
-        return low_flat_run_level(t, th, run, min_bins=min_fraction * self.bins, floor=floor)
+        return low_flat_run_level(
+            t, th, run, min_bins=min_fraction * self.bins, floor=floor, forward=self._forward(i)
+        )
+
+    def _forward(self, i: int) -> bool:
+        # whether wheel i's template in force is of forward rotation (slot 2 i)
+        return self._slot[i] % 2 == 0
 
     def _flat_run(self, slot: int, t: np.ndarray, th: np.ndarray) -> np.ndarray:
         # the longest flat run of slot's classified template t (band th), computed once per
@@ -355,7 +362,9 @@ class PhaseMap:
         got = self._classified(i)
         if got is None:
             return None
-        return flat_level_near(*got, level=level, min_bins=min_fraction * self.bins)
+        return flat_level_near(
+            *got, level=level, min_bins=min_fraction * self.bins, forward=self._forward(i)
+        )
 
     def predict(self) -> tuple[np.ndarray, np.ndarray]:
         """The map's label at each wheel's angle of the last step, and whether it is decisive."""
@@ -636,12 +645,15 @@ class PhaseMap:
                 # a flat stretch longer than a stance's half from the foot upright to liftoff
                 # can be (pi / n, half the spoke period) is the air wherever its level is: the
                 # per-sample level is then locked off the air (it follows the decisions); not
-                # if it trends (its first and last thirds half a band apart, as for the
-                # template's flat bottom): a shallow gravity curve that never leaves the
-                # ground (a slow synchronous gait whose load is shared) descends along it
+                # if it descends in the order of rotation (its first third half a band above
+                # its last, as for the template's flat bottom): a shallow gravity curve that
+                # never leaves the ground (a slow synchronous gait whose load is shared)
+                # descends along it
                 run = self._flat_run(slot, t, th)
                 flat = flat_run_level(t, run, min_bins=FLAT_FAR_SPAN * self.bins)
-                if flat is not None and run_trends(t, run, by=0.5 * band_th):
+                if flat is not None and run_descends(
+                    t, run, by=0.5 * band_th, forward=direction >= 0.0
+                ):
                     flat = None
             if flat is None:
                 # a flat bottom at zero or above: the air of a contact bump without a negative end
@@ -655,6 +667,7 @@ class PhaseMap:
                     self._flat_run(slot, t, th),
                     min_bins=LOW_FLAT_FRACTION * self.bins,
                     floor=floor,
+                    forward=direction >= 0.0,
                 )
             alt = small_median(t) if flat is None else flat
             lab2 = self._classify(t - alt, th, direction, scale, transfer)

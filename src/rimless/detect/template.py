@@ -9,8 +9,9 @@ upright (contact); a stance whose negative end is within the band (noise, or the
 over by the other wheels) is closed by a change-of-mean test after the upright
 (:func:`classify_template`). The air level itself, when the one passed in leaves too little
 air, is the level of the template's longest flat stretch (:func:`flat_level`), of its flat
-bottom without a trend (:func:`low_flat_level`: the air phases of a wheel that leaves the
-ground; the tail of a gravity curve's descent is a ramp), or of a flat stretch at a level known
+bottom that does not descend in the order of rotation (:func:`low_flat_level`: the air
+phases of a wheel that leaves the ground; the tail of a gravity curve's descent is a ramp down,
+:func:`run_descends`), or of a flat stretch at a level known
 from elsewhere (:func:`flat_level_near`). A template noisier than its structure is smoothed
 over more bins first (:func:`smooth_template`).
 
@@ -41,7 +42,7 @@ __all__ = [
     "longest_flat_run",
     "low_flat_level",
     "low_flat_run_level",
-    "run_trends",
+    "run_descends",
     "small_median",
     "smooth_template",
 ]
@@ -336,14 +337,20 @@ def longest_flat_run(template: np.ndarray, threshold: np.ndarray) -> np.ndarray:
 
 
 def low_flat_level(
-    template: np.ndarray, threshold: np.ndarray, *, min_bins: float, floor: float = 0.0
+    template: np.ndarray,
+    threshold: np.ndarray,
+    *,
+    min_bins: float,
+    floor: float = 0.0,
+    forward: bool = True,
 ) -> float | None:
     """The level of the template's longest flat stretch if it is the air at the bottom.
 
     The stretch (:func:`flat_level`) must span more than ``min_bins``, lie at the template's
-    minimum (within two median band half-widths of it), have no trend along it (the means of
-    its first and last thirds within half a band half-width: the tail of a gravity curve's
-    descent is a ramp within the band) and be above zero (the template is the
+    minimum (within two median band half-widths of it), not descend along it in the order of
+    rotation (:func:`run_descends` by half a band half-width, ``forward`` the direction: the
+    tail of a gravity curve's descent is a ramp down within the band; the air may rise at its
+    end into a touchdown that ramps in) and be above zero (the template is the
     direction-normalised current: in the air the drive supplies the friction torque,
     ``sgn(w) I > 0``; a flat stretch below zero is the load driving the wheel, a stance's
     negative end with the load shared by the other wheels), or above ``floor`` if that is
@@ -352,12 +359,23 @@ def low_flat_level(
     that never leaves it follows the gravity curve and has no long flat bottom. None otherwise.
     """
     return low_flat_run_level(
-        template, threshold, longest_flat_run(template, threshold), min_bins=min_bins, floor=floor
+        template,
+        threshold,
+        longest_flat_run(template, threshold),
+        min_bins=min_bins,
+        floor=floor,
+        forward=forward,
     )
 
 
 def low_flat_run_level(
-    template: np.ndarray, threshold: np.ndarray, run: np.ndarray, *, min_bins: float, floor: float
+    template: np.ndarray,
+    threshold: np.ndarray,
+    run: np.ndarray,
+    *,
+    min_bins: float,
+    floor: float,
+    forward: bool = True,
 ) -> float | None:
     """:func:`low_flat_level`, given the template's longest flat run (:func:`longest_flat_run`)."""
     if run.size <= min_bins:
@@ -365,7 +383,7 @@ def low_flat_run_level(
     flat = small_median(template[run])
     band = small_median(threshold)
     if (
-        run_trends(template, run, by=0.5 * band)
+        run_descends(template, run, by=0.5 * band, forward=forward)
         or flat > float(template.min()) + 2.0 * band
         or flat <= min(floor, 0.0)
     ):
@@ -374,23 +392,29 @@ def low_flat_run_level(
 
 
 def flat_level_near(
-    template: np.ndarray, threshold: np.ndarray, *, level: float, min_bins: float
+    template: np.ndarray,
+    threshold: np.ndarray,
+    *,
+    level: float,
+    min_bins: float,
+    forward: bool = True,
 ) -> float | None:
     """The level of the template's longest stretch within its band of ``level``, if it is
     flat and longer than ``min_bins``.
 
     The stretch is the longest circular run of bins with ``|template - level| <= threshold``;
-    it must span more than ``min_bins`` and have no trend along it (the means of its first and
-    last thirds within half a median band half-width: a gravity curve crosses the level as a
-    ramp). ``ours`` asks it for the other wheels' air level when a wheel's own has locked off
-    the air and its template has no flat bottom (a wheel nearly always in contact whose short
-    air phases still return to the level the other wheels' air has). None otherwise.
+    it must span more than ``min_bins`` and not descend along it in the order of rotation
+    (:func:`run_descends` by half a median band half-width, ``forward`` the direction: a
+    gravity curve crosses the level as a ramp down). ``ours`` asks it for the other wheels'
+    air level when a wheel's own has locked off the air and its template has no flat bottom (a
+    wheel nearly always in contact whose short air phases still return to the level the other
+    wheels' air has). None otherwise.
     """
     near = np.abs(template - level) <= threshold
     run = _longest_run(near)
     if run is None or run.size <= min_bins:
         return None
-    if run_trends(template, run, by=0.5 * small_median(threshold)):
+    if run_descends(template, run, by=0.5 * small_median(threshold), forward=forward):
         return None
     return small_median(template[run])
 
@@ -410,11 +434,24 @@ def _longest_run(mask: np.ndarray) -> np.ndarray | None:
     return idx
 
 
-def run_trends(template: np.ndarray, run: np.ndarray, *, by: float) -> bool:
-    """Whether the means of the template over the first and last thirds of ``run`` (bins in
-    the order of rotation) differ by more than ``by``: a ramp, not a flat stretch."""
+def run_descends(template: np.ndarray, run: np.ndarray, *, by: float, forward: bool) -> bool:
+    """Whether the template falls along ``run`` in the order of rotation: its mean over the
+    first third of the run the wheel visits exceeds that over the last third by more than
+    ``by``.
+
+    ``run`` is consecutive bins in increasing order (circular); the wheel visits them in that
+    order if ``forward``, else in the reverse order. Only a descent is a gravity curve: after
+    the foot passes upright the gravity torque falls until liftoff or the next spoke's
+    touchdown, so a stance's negative end, or a shallow curve that never leaves the ground,
+    descends along a flat-looking stretch. The air does not, and may rise at its end: a
+    touchdown whose load ramps in (a tripod taking over from the other group). Before
+    2026-12-24 any difference counted, and the air of a five-spoke tripod whose next stance
+    ramps in was taken for a ramp (``docs/detection-log.md``, 2026-12-24, 03-05 UTC).
+    """
     third = max(run.size // 3, 1)
-    return abs(float(template[run[:third]].mean()) - float(template[run[-third:]].mean())) > by
+    first = float(template[run[:third]].mean())
+    last = float(template[run[-third:]].mean())
+    return (first - last if forward else last - first) > by
 
 
 def small_median(values: np.ndarray) -> float:
