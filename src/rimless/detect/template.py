@@ -448,10 +448,12 @@ def run_descends(template: np.ndarray, run: np.ndarray, *, by: float, forward: b
     2026-12-24 any difference counted, and the air of a five-spoke tripod whose next stance
     ramps in was taken for a ramp (``docs/detection-log.md``, 2026-12-24, 03-05 UTC).
     """
-    third = max(run.size // 3, 1)
-    first = float(template[run[:third]].mean())
-    last = float(template[run[-third:]].mean())
-    return (first - last if forward else last - first) > by
+    # (the same test as classify_template's on a run given in the order of rotation: turning
+    # backwards, the wheel visits the reversed template's bins in increasing order)
+    if forward:
+        return _descends(template.tolist(), int(run[0]), int(run[0]) + run.size, by)
+    start = template.size - 1 - int(run[-1])
+    return _descends(template[::-1].tolist(), start, start + run.size, by)
 
 
 def small_median(values: np.ndarray) -> float:
