@@ -569,9 +569,13 @@ class PhaseMap:
     def refresh(self, i: int, direction: float, sigma: float, amp: float, level: float) -> None:
         """Classify wheel ``i``'s template (air level ``level``) in the order of rotation."""
         band = MAP_BAND_FRACTION * amp
-        slot = 2 * i + (direction < 0.0)
+        # the direction of rotation, spelled once: the template's slot (2 i forwards, 2 i + 1
+        # backwards, as in step) and the order of rotation of its bins
+        backward = direction < 0.0
+        forward = not backward
+        slot = 2 * i + backward
         # the labels in force, if of this direction of rotation (_install)
-        same = self._known[i] and (self._order_dir[i] < 0.0) == (direction < 0.0)
+        same = self._known[i] and (self._order_dir[i] < 0.0) == backward
         old = (self._labels[i], self._decisive[i]) if same else None
         self._since[i] = 0.0
         self._order_dir[i] = direction
@@ -588,7 +592,7 @@ class PhaseMap:
         peers = []
         same_time = []
         for j in range(self.m):
-            peer_slot = 2 * j + (direction < 0.0)
+            peer_slot = 2 * j + backward
             if j == i or self._slot[j] != peer_slot or not self._reliable(j):
                 continue
             got = self._standard_error(j, peer_slot, self._sigma[j])
@@ -651,9 +655,7 @@ class PhaseMap:
                 # descends along it
                 run = self._flat_run(slot, t, th)
                 flat = flat_run_level(t, run, min_bins=FLAT_FAR_SPAN * self.bins)
-                if flat is not None and run_descends(
-                    t, run, by=0.5 * band_th, forward=direction >= 0.0
-                ):
+                if flat is not None and run_descends(t, run, by=0.5 * band_th, forward=forward):
                     flat = None
             if flat is None:
                 # a flat bottom at zero or above: the air of a contact bump without a negative end
@@ -667,7 +669,7 @@ class PhaseMap:
                     self._flat_run(slot, t, th),
                     min_bins=LOW_FLAT_FRACTION * self.bins,
                     floor=floor,
-                    forward=direction >= 0.0,
+                    forward=forward,
                 )
             alt = small_median(t) if flat is None else flat
             lab2 = self._classify(t - alt, th, direction, scale, transfer)
