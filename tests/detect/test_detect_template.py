@@ -251,3 +251,37 @@ def test_smooth_template_windows_are_scipys_savgol_filter_bit_for_bit() -> None:
             np.testing.assert_array_equal(t, savgol_filter(mean, window, 2, mode="wrap"))
     # (5 is never chosen at 96 bins: its noise factor, 0.70, is above [1, 2, 1] / 4's 0.61)
     assert {9, 17, 33} <= seen
+
+
+def test_run_descends_throughout_asks_both_halves_to_fall() -> None:
+    frac = (np.arange(BINS) + 0.5) / BINS
+    run = np.arange(30, 60)
+    drop = 20 / BINS  # the straight ramp's first and last thirds, 20 bins apart
+    falling = 1.0 - frac
+    # a straight ramp falls all along: a descent either way
+    assert run_descends(falling, run, by=0.9 * drop, forward=True, throughout=True)
+    assert not run_descends(falling, run, by=1.1 * drop, forward=True, throughout=True)
+    # a flat bottom whose first bins fall (liftoffs spread over the angle): its first third is
+    # above its last, but its middle third is as low as its last
+    smeared = np.where(frac < 35 / BINS, (35 - np.arange(BINS)) * 0.01, 0.0)
+    smeared = np.clip(smeared, 0.0, None)
+    assert run_descends(smeared, run, by=0.01, forward=True)
+    assert not run_descends(smeared, run, by=0.01, forward=True, throughout=True)
+
+
+def test_low_flat_level_throughout_keeps_air_that_falls_at_its_start() -> None:
+    # a stance on the first half of the period, the air at 0.05 on the rest, whose first bins
+    # still fall from the stance's end (within the band of 0.05): by first and last thirds a
+    # descent, but its middle is as low as its end, so with `throughout` it is the air
+    frac = (np.arange(BINS) + 0.5) / BINS
+    t = np.where(frac < 0.5, np.sin(np.pi * frac / 0.5), 0.0)
+    t = np.where((frac >= 0.5) & (frac < 0.65), 0.08 * (0.65 - frac) / 0.15, t) + 0.05
+    th = np.full(BINS, 0.05)
+    assert low_flat_level(t, th, min_bins=0.25 * BINS) is None
+    got = low_flat_level(t, th, min_bins=0.25 * BINS, throughout=True)
+    assert got is not None
+    assert abs(got - 0.05) < 1e-12
+    # the tail of a gravity curve falls all along the bottom: a ramp with `throughout` too
+    ramp = np.where(frac < 0.5, np.sin(np.pi * frac / 0.5), 0.1 * (1.0 - frac) / 0.5)
+    assert low_flat_level(ramp, th, min_bins=0.25 * BINS) is None
+    assert low_flat_level(ramp, th, min_bins=0.25 * BINS, throughout=True) is None

@@ -327,7 +327,13 @@ class PhaseMap:
         t, th = got
         run = self._flat_run(self._slot[i], t, th)
         return low_flat_run_level(
-            t, th, run, min_bins=min_fraction * self.bins, floor=floor, forward=self._forward(i)
+            t,
+            th,
+            run,
+            min_bins=min_fraction * self.bins,
+            floor=floor,
+            forward=self._forward(i),
+            throughout=self.load_elsewhere[i],
         )
 
     def _forward(self, i: int) -> bool:
@@ -670,6 +676,7 @@ class PhaseMap:
                     min_bins=LOW_FLAT_FRACTION * self.bins,
                     floor=floor,
                     forward=forward,
+                    throughout=self.load_elsewhere[i],
                 )
             alt = small_median(t) if flat is None else flat
             lab2 = self._classify(t - alt, th, direction, scale, transfer)

@@ -47,6 +47,13 @@ __all__ = [
     "smooth_template",
 ]
 
+RAMP_HALF_FRACTION = 0.25
+"""With ``throughout`` (:func:`run_descends`), a stretch is a ramp only if each half of it
+descends by more than this fraction of the whole's required descent (dimensionless). A straight
+ramp's halves each give half; a gravity tail that flattens towards its lowest falls less in its
+second half (a synchronous gait at 0.25 rad/s: between 0.4 and 0.5 of it), hence a quarter.
+From 0.1 to 0.5 the benchmark's figures move by about 0.001 (``docs/detection-log.md``,
+2026-12-24, 18-21 UTC)."""
 MAP_K_SIGMA = 4.0
 """A template bin is out of the band beyond this many of its own noise sigmas (the template is
 classified all its bins at a time, so a stricter quantile than the per-sample ``K_SIGMA`` of
@@ -292,14 +299,24 @@ def _back_at_level(
     return abs(mean) <= within
 
 
-def _descends(values: list[float], start: int, stop: int, by: float) -> bool:
+def _descends(
+    values: list[float], start: int, stop: int, by: float, *, throughout: bool = False
+) -> bool:
     # the mean of the last third of bins [start, stop) (circularly) below the mean of the first
-    # third by more than `by`
+    # third by more than `by`; `throughout`: and the middle third's mean below the first's and
+    # above the last's, each by more than RAMP_HALF_FRACTION of `by`
     b = len(values)
     k = max((stop - start) // 3, 1)
-    first = sum(values[j % b] for j in range(start, start + k)) / k
-    last = sum(values[j % b] for j in range(stop - k, stop)) / k
-    return first - last > by
+
+    def mean(at: int) -> float:
+        return sum(values[j % b] for j in range(at, at + k)) / k
+
+    first, last = mean(start), mean(stop - k)
+    if not throughout:
+        return first - last > by
+    middle = mean(start + (stop - start - k) // 2)
+    half = RAMP_HALF_FRACTION * by
+    return first - last > by and first - middle > half and middle - last > half
 
 
 def flat_level(template: np.ndarray, threshold: np.ndarray, *, min_bins: float) -> float | None:
@@ -343,6 +360,7 @@ def low_flat_level(
     min_bins: float,
     floor: float = 0.0,
     forward: bool = True,
+    throughout: bool = False,
 ) -> float | None:
     """The level of the template's longest flat stretch if it is the air at the bottom.
 
@@ -356,7 +374,11 @@ def low_flat_level(
     negative end with the load shared by the other wheels), or above ``floor`` if that is
     lower (``ours`` passes the band below the other wheels' air levels: a sensor offset can put
     the air below zero). The air phases of a wheel that leaves the ground sit there; a wheel
-    that never leaves it follows the gravity curve and has no long flat bottom. None otherwise.
+    that never leaves it follows the gravity curve and has no long flat bottom. With
+    ``throughout`` the stretch is a ramp only if it descends all along it (:func:`run_descends`;
+    ``ours`` passes it for a wheel whose load the other wheels carry while its current is at
+    its lowest, a tripod's: on rough ground its liftoffs spread over the angle and smear the
+    start of the air into a descent, while a gravity ramp falls all along). None otherwise.
     """
     return low_flat_run_level(
         template,
@@ -365,6 +387,7 @@ def low_flat_level(
         min_bins=min_bins,
         floor=floor,
         forward=forward,
+        throughout=throughout,
     )
 
 
@@ -376,6 +399,7 @@ def low_flat_run_level(
     min_bins: float,
     floor: float,
     forward: bool = True,
+    throughout: bool = False,
 ) -> float | None:
     """:func:`low_flat_level`, given the template's longest flat run (:func:`longest_flat_run`)."""
     if run.size <= min_bins:
@@ -383,7 +407,7 @@ def low_flat_run_level(
     flat = small_median(template[run])
     band = small_median(threshold)
     if (
-        run_descends(template, run, by=0.5 * band, forward=forward)
+        run_descends(template, run, by=0.5 * band, forward=forward, throughout=throughout)
         or flat > float(template.min()) + 2.0 * band
         or flat <= min(floor, 0.0)
     ):
@@ -434,10 +458,13 @@ def _longest_run(mask: np.ndarray) -> np.ndarray | None:
     return idx
 
 
-def run_descends(template: np.ndarray, run: np.ndarray, *, by: float, forward: bool) -> bool:
+def run_descends(
+    template: np.ndarray, run: np.ndarray, *, by: float, forward: bool, throughout: bool = False
+) -> bool:
     """Whether the template falls along ``run`` in the order of rotation: its mean over the
     first third of the run the wheel visits exceeds that over the last third by more than
-    ``by``.
+    ``by`` (and, if ``throughout``, the middle third's mean is below the first's and above the
+    last's, each by more than ``RAMP_HALF_FRACTION`` of ``by``).
 
     ``run`` is consecutive bins in increasing order (circular); the wheel visits them in that
     order if ``forward``, else in the reverse order. Only a descent is a gravity curve: after
@@ -446,14 +473,18 @@ def run_descends(template: np.ndarray, run: np.ndarray, *, by: float, forward: b
     descends along a flat-looking stretch. The air does not, and may rise at its end: a
     touchdown whose load ramps in (a tripod taking over from the other group). Before
     2026-12-24 any difference counted, and the air of a five-spoke tripod whose next stance
-    ramps in was taken for a ramp (``docs/detection-log.md``, 2026-12-24, 03-05 UTC).
+    ramps in was taken for a ramp (``docs/detection-log.md``, 2026-12-24, 03-05 UTC). The air
+    may also fall at its start, where liftoffs spread over the angle (rough ground) leave some
+    of the stance's end in the first bins; a ramp falls all along, which ``throughout`` asks
+    (``docs/detection-log.md``, 2026-12-24, 18-21 UTC).
     """
     # (the same test as classify_template's on a run given in the order of rotation: turning
     # backwards, the wheel visits the reversed template's bins in increasing order)
     if forward:
-        return _descends(template.tolist(), int(run[0]), int(run[0]) + run.size, by)
-    start = template.size - 1 - int(run[-1])
-    return _descends(template[::-1].tolist(), start, start + run.size, by)
+        values, start = template.tolist(), int(run[0])
+    else:
+        values, start = template[::-1].tolist(), template.size - 1 - int(run[-1])
+    return _descends(values, start, start + run.size, by, throughout=throughout)
 
 
 def small_median(values: np.ndarray) -> float:
