@@ -200,7 +200,13 @@ def test_failed_recording_write_leaves_nothing(
 
 
 def _negative(rec: Recording) -> Recording:
-    return Recording(time_s=rec.time_s - 1.0, sample_rate_hz=100.0, motors=rec.motors)
+    # time before its own ROS time origin (the epoch): no stamp can hold it
+    return Recording(
+        time_s=rec.time_s - 1.0,
+        sample_rate_hz=100.0,
+        motors=rec.motors,
+        attrs={"time_origin_ns": 0},
+    )
 
 
 _DTYPES = st.sampled_from(["f8", "f4", "i4", "u1", "S3", "c8", "?"])

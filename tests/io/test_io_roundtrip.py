@@ -136,3 +136,37 @@ def test_contacts_mcap_topics(tmp_path: Path) -> None:
     }
     assert topics["/contact"] == ("std_msgs/msg/UInt8MultiArray", 5)
     assert topics["/contact_probability"] == ("std_msgs/msg/Float32MultiArray", 5)
+
+
+@pytest.mark.parametrize("name", ["neg.mcap", "neg.db3"])
+def test_rosbag_keeps_time_before_zero(
+    tmp_path: Path, name: str, make_recording: MakeRecording, same_recording: SameRecording
+) -> None:
+    # a simulator's jittered first stamp (-1.1 ms), or samples logged before a trigger at 0:
+    # the stamps are shifted by a time origin that the reader takes back off
+    rec = make_recording(40, t0=-0.2011)
+    write_recording(tmp_path / name, rec)
+    back = read_recording(tmp_path / name)
+    same_recording(rec, back, time_atol=1e-9)
+    assert back.time_s[0] < 0.0
+    write_contacts(
+        tmp_path / f"c{name}",
+        time_s=rec.time_s,
+        contact=dict(rec.contact),
+        probability=dict(rec.contact_probability),
+    )
+    np.testing.assert_allclose(read_contacts(tmp_path / f"c{name}").time_s, rec.time_s, atol=1e-9)
+
+
+def test_rosbag_refuses_time_before_a_given_origin(
+    tmp_path: Path, make_recording: MakeRecording
+) -> None:
+    import dataclasses
+
+    from rimless.errors import RecordingError
+
+    rec = make_recording(20, t0=-2.0)
+    rec = dataclasses.replace(rec, attrs={**rec.attrs, "time_origin_ns": 1_000_000_000})
+    with pytest.raises(RecordingError, match="time_origin_ns"):
+        write_recording(tmp_path / "r.mcap", rec)
+    assert not (tmp_path / "r.mcap").exists()

@@ -486,11 +486,22 @@ class _BagWriter:
 def _stamps(
     time_s: np.ndarray, attrs: Mapping[str, AttrValue], *, where: str
 ) -> tuple[int, np.ndarray]:
-    origin = attrs.get("time_origin_ns", 0)
-    origin_ns = int(origin) if isinstance(origin, int) and not isinstance(origin, bool) else 0
+    # the time origin of the stamps: the recording's own (``time_origin_ns``, a ROS time), else
+    # 0, or as far after 0 as a first sample before 0 needs (a jittered first stamp, samples
+    # before a trigger): stamps are unsigned, and the reader takes the origin back off
+    origin = attrs.get("time_origin_ns")
+    given = isinstance(origin, int) and not isinstance(origin, bool)
+    origin_ns = origin if isinstance(origin, int) and given else 0
     stamps = origin_ns + np.round(np.asarray(time_s, dtype=np.float64) * 1e9).astype(np.int64)
     if stamps.size and stamps[0] < 0:
-        raise RecordingError(f"{where}: time before 0 cannot be a ROS time stamp")
+        if given:
+            raise RecordingError(
+                f"{where}: time {float(time_s[0]):g} s is before 0 of the recording's time origin "
+                f"(attribute time_origin_ns = {origin_ns}): it cannot be a ROS time stamp"
+            )
+        shift = -int(stamps[0])
+        origin_ns += shift
+        stamps = stamps + shift
     if stamps.size > 1 and not np.all(np.diff(stamps) > 0):
         raise RecordingError(f"{where}: samples closer than 1 ns cannot be told apart in rosbag2")
     return origin_ns, stamps
