@@ -1,0 +1,330 @@
+"""The development loop of ``docs/detection-log.md``: cached simulator runs, scored fast.
+
+``rimless bench`` simulates every run afresh and scores every detector (about ten minutes on 2
+cores). Trying a change to a detector needs one detector on the same recordings, again and
+again, and the runs that changed. This script keeps the recordings as canonical HDF5 in a cache
+directory and scores one detector on them, pooled the way the benchmark pools
+(:class:`rimless.bench.quality.Pooled`):
+
+``benchmark``
+    ``rimless.sim.suite("benchmark")`` at current gains 1 and 0.1
+    (:data:`rimless.bench.quality.CURRENT_GAINS`); scored over the driving cases
+    (:data:`rimless.bench.quality.DRIVING_CASES`), per gain: issue 4's figures.
+``generalization``
+    ``rimless.sim.suite("generalization")``, each run at its own gain.
+``probe``
+    :data:`PROBE_RUNS` fresh runs drawn by :func:`probe_specs` (``--probe-seed``): cases tripod,
+    synchronous, rough and rough tripod in turn, speed 0.5-5 rad/s, 12 s, current gain
+    log-uniform 0.05-3, load x0.7-1.5, 3-5 spokes, velocity-loop bandwidth log-uniform 4-40 Hz,
+    spoke deflection 1-8 mm and foot time constant 8-30 ms. Held out from every constant's
+    choice; the seed 20261225 draws "the re-drawn probe" of the log's entry of 2026-12-24,
+    18-21 UTC.
+
+Each run is detected as ``rimless detect`` does without a calibration (self-calibrating), with
+the run's own rover parameters (:meth:`rimless.sim.SimSpec.params`). ``--set MODULE.NAME=VALUE``
+replaces a module constant in every worker before detecting (a literal, read by
+:func:`ast.literal_eval`), so a constant's sweep needs no edit of the source. Usage::
+
+    python benchmarks/devloop.py simulate benchmark generalization probe --cache /tmp/rimless-dev
+    python benchmarks/devloop.py score benchmark --cache /tmp/rimless-dev --per-run base.json
+    python benchmarks/devloop.py score benchmark --cache /tmp/rimless-dev \\
+        --set rimless.detect.template.RAMP_HALF_FRACTION=0.5 --against base.json
+
+``score`` prints one line per gain (accuracy, F1, touchdown recall, false touchdowns per true
+one, latency median / p95 in ms); ``--per-run FILE`` writes every run's own figures as JSON and
+``--against FILE`` prints the runs whose figures differ from such a file. Simulating the three
+suites takes about a minute on 2 cores (``--jobs``), scoring one about 35 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import importlib
+import json
+import math
+import sys
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+
+from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, Pooled
+from rimless.errors import RimlessError
+from rimless.io.atomic import atomic_write, check_writable
+from rimless.params import load_params
+from rimless.sim import SimSpec, suite
+from rimless.sim.config import Compliance, DriveTuning
+
+SUITES = ("benchmark", "generalization", "probe")
+PROBE_RUNS = 60
+PROBE_SEED = 20261225
+PROBE_DURATION_S = 12.0
+"""Length of each probe run, s."""
+_PROBE_CASES: tuple[tuple[str, str | None], ...] = (
+    ("rover-tripod", None),
+    ("rover-sync", None),
+    ("rover-rough", None),
+    ("rover-rough", "tripod"),
+)
+
+
+def probe_specs(seed: int = PROBE_SEED, runs: int = PROBE_RUNS) -> list[SimSpec]:
+    """The probe's runs (module docstring), the same for the same seed."""
+    rng = np.random.default_rng(seed)
+    specs = []
+    for k in range(runs):
+        case, gait = _PROBE_CASES[k % len(_PROBE_CASES)]
+        speed = float(rng.uniform(0.5, 5.0))
+        gain = float(np.exp(rng.uniform(math.log(0.05), math.log(3.0))))
+        load = float(rng.uniform(0.7, 1.5))
+        spokes = int(rng.integers(3, 6))
+        bandwidth = float(np.exp(rng.uniform(math.log(4.0), math.log(40.0))))
+        deflection = float(rng.uniform(0.001, 0.008))
+        foot = float(rng.uniform(0.008, 0.03))
+        specs.append(
+            SimSpec(
+                name=f"p{k:02d}_{case}{'-' + gait if gait else ''}",
+                case=case,
+                gait=gait,
+                speed_rad_s=speed,
+                duration_s=PROBE_DURATION_S,
+                seed=9000 + k,
+                current_gain=gain,
+                load_scale=load,
+                spoke_count=spokes,
+                tuning=DriveTuning(velocity_bandwidth_hz=bandwidth),
+                compliance=Compliance(spoke_static_deflection_m=deflection, foot_timeconst_s=foot),
+            )
+        )
+    return specs
+
+
+def suite_runs(name: str, *, probe_seed: int = PROBE_SEED) -> list[SimSpec]:
+    """Every run of suite ``name``, each at the current gain it is scored at."""
+    if name == "benchmark":
+        return [
+            dataclasses.replace(s, current_gain=g)
+            for s in suite("benchmark")
+            for g in CURRENT_GAINS
+        ]
+    if name == "generalization":
+        return suite("generalization")
+    if name == "probe":
+        return probe_specs(probe_seed)
+    raise RimlessError(f"suite: must be one of {', '.join(SUITES)}, got {name!r}")
+
+
+def run_key(spec: SimSpec) -> str:
+    """``"<run>@<gain>"``: the run's name in the cache and in ``--per-run`` files."""
+    return f"{spec.name}@{spec.current_gain:g}"
+
+
+def _path(cache: Path, suite_name: str, spec: SimSpec) -> Path:
+    return cache / suite_name / f"{run_key(spec)}.h5"
+
+
+_T = TypeVar("_T")
+_R = TypeVar("_R")
+
+
+def _map(fn: Callable[[_T], _R], items: Sequence[_T], *, jobs: int) -> list[_R]:
+    # in worker processes, or in this one (jobs <= 1: tests, a debugger)
+    if jobs <= 1:
+        return [fn(item) for item in items]
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        return list(pool.map(fn, items))
+
+
+def _simulate(job: tuple[SimSpec, str]) -> str:
+    from rimless.io import write_recording
+
+    spec, path = job
+    if not Path(path).exists():
+        write_recording(path, spec.run(params=load_params()))
+    return path
+
+
+def simulate_suites(names: Sequence[str], *, cache: Path, jobs: int, probe_seed: int) -> int:
+    """Simulate every run of the suites not yet in the cache; the number of runs."""
+    todo = []
+    for name in names:
+        (cache / name).mkdir(parents=True, exist_ok=True)
+        todo += [(s, str(_path(cache, name, s))) for s in suite_runs(name, probe_seed=probe_seed)]
+    return len(_map(_simulate, todo, jobs=jobs))
+
+
+def parse_setting(text: str) -> tuple[str, str, Any]:
+    """``"MODULE.NAME=VALUE"`` as (module, name, value); the value a Python literal."""
+    target, sep, value = text.partition("=")
+    module, dot, name = target.rpartition(".")
+    if not sep or not dot or not module or not name:
+        raise RimlessError(f"--set: expected MODULE.NAME=VALUE, got {text!r}")
+    try:
+        literal = ast.literal_eval(value)
+    except (ValueError, SyntaxError) as exc:
+        raise RimlessError(f"--set {target}: {value!r} is not a Python literal") from exc
+    return module, name, literal
+
+
+def apply_settings(settings: Sequence[tuple[str, str, Any]]) -> None:
+    """Replace each module constant (it must exist)."""
+    for module, name, value in settings:
+        mod = importlib.import_module(module)
+        if not hasattr(mod, name):
+            raise RimlessError(f"--set: {module} has no {name}")
+        setattr(mod, name, value)
+
+
+def _detect(
+    job: tuple[SimSpec, str, str, bool, tuple[tuple[str, str, Any], ...]],
+) -> tuple[str, dict[str, np.ndarray], dict[str, np.ndarray]]:
+    from rimless.detect import detect
+    from rimless.io import read_recording
+
+    spec, path, method, online, settings = job
+    apply_settings(settings)
+    rec = read_recording(path)
+    res = detect(rec, method=method, online=online, params=spec.params(load_params()))
+    contact = {m: np.asarray(v) for m, v in res.contact.items()}
+    probability = {m: np.asarray(v) for m, v in res.probability.items()}
+    return run_key(spec), contact, probability
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class Scores:
+    """Pooled metrics per gain key (``"1"``, ``"0.1"``, or ``"own"``) and each run's own."""
+
+    pooled: dict[str, dict[str, Any]]
+    per_run: dict[str, dict[str, Any]]
+
+
+def score_suite(
+    name: str,
+    *,
+    cache: Path,
+    method: str = "ours",
+    online: bool = True,
+    settings: Sequence[tuple[str, str, Any]] = (),
+    jobs: int = 2,
+    probe_seed: int = PROBE_SEED,
+) -> Scores:
+    """Detect and score every cached run of suite ``name`` (module docstring)."""
+    from rimless.io import read_recording
+
+    specs = suite_runs(name, probe_seed=probe_seed)
+    missing = [run_key(s) for s in specs if not _path(cache, name, s).exists()]
+    if missing:
+        raise RimlessError(
+            f"{cache / name}: {len(missing)} runs not simulated (first {missing[0]}); "
+            f"run: devloop.py simulate {name} --cache {cache}"
+        )
+    work = [(s, str(_path(cache, name, s)), method, online, tuple(settings)) for s in specs]
+    decided = _map(_detect, work, jobs=jobs)
+    pooled: dict[str, Pooled] = {}
+    per_run: dict[str, dict[str, Any]] = {}
+    for spec, (key, contact, probability) in zip(specs, decided, strict=True):
+        if name == "benchmark" and spec.case not in DRIVING_CASES:
+            continue
+        rec = read_recording(_path(cache, name, spec))
+        gain_key = f"{spec.current_gain:g}" if name == "benchmark" else "own"
+        pooled.setdefault(gain_key, Pooled()).add(spec.name, rec, contact, probability)
+        one = Pooled()
+        one.add(spec.name, rec, contact, probability)
+        per_run[key] = one.metrics()
+    return Scores({k: p.metrics() for k, p in pooled.items()}, per_run)
+
+
+def _line(label: str, m: dict[str, Any]) -> str:
+    return (
+        f"{label}: accuracy {m['accuracy']:.4f}  F1 {m['f1']:.4f}  "
+        f"touchdown recall {m['touchdown_recall']:.3f}  false {m['false_touchdown_rate']:.3f}  "
+        f"latency {m['latency_ms_median']:.0f} / {m['latency_ms_p95']:.0f} ms"
+    )
+
+
+_COMPARED = ("accuracy", "touchdowns_matched", "touchdowns_false")
+
+
+def differences(before: dict[str, dict[str, Any]], after: dict[str, dict[str, Any]]) -> list[str]:
+    """One line per run whose accuracy or touchdown counts differ between two ``per_run``."""
+    lines = []
+    for key in sorted(set(before) & set(after)):
+        a, b = before[key], after[key]
+        if any(a[k] != b[k] for k in _COMPARED):
+            lines.append(
+                f"{key}: accuracy {a['accuracy']:.4f} -> {b['accuracy']:.4f}, touchdowns "
+                f"{a['touchdowns_matched']}/{a['touchdowns_true']} -> "
+                f"{b['touchdowns_matched']}/{b['touchdowns_true']}, false "
+                f"{a['touchdowns_false']} -> {b['touchdowns_false']}"
+            )
+    return lines
+
+
+def _json_ready(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _json_ready(v) for k, v in value.items()}
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    sim = sub.add_parser("simulate", help="simulate the suites' runs into the cache")
+    sim.add_argument("suites", nargs="+", choices=SUITES)
+    score = sub.add_parser("score", help="detect and score one suite's cached runs")
+    score.add_argument("suite", choices=SUITES)
+    score.add_argument("--method", default="ours")
+    score.add_argument("--offline", action="store_true", help="the offline form (default online)")
+    score.add_argument("--set", dest="settings", action="append", default=[], metavar="M.NAME=V")
+    score.add_argument("--per-run", type=Path, help="write every run's figures (JSON)")
+    score.add_argument("--against", type=Path, help="print the runs that differ from this file")
+    score.add_argument("--force", action="store_true", help="overwrite the --per-run file")
+    for p in (sim, score):
+        p.add_argument("--cache", type=Path, required=True, help="directory of the recordings")
+        p.add_argument("--jobs", type=int, default=2)
+        p.add_argument("--probe-seed", type=int, default=PROBE_SEED)
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "simulate":
+            n = simulate_suites(
+                args.suites, cache=args.cache, jobs=args.jobs, probe_seed=args.probe_seed
+            )
+            print(f"{n} runs in {args.cache}")
+            return 0
+        if args.per_run is not None:
+            check_writable(args.per_run, force=args.force)  # (before the work, not after)
+        settings = [parse_setting(s) for s in args.settings]
+        apply_settings(settings)  # (fails here, not in a worker, on a constant that is not there)
+        scores = score_suite(
+            args.suite,
+            cache=args.cache,
+            method=args.method,
+            online=not args.offline,
+            settings=settings,
+            jobs=args.jobs,
+            probe_seed=args.probe_seed,
+        )
+        mode = "offline" if args.offline else "online"
+        for gain_key, m in sorted(scores.pooled.items()):
+            print(_line(f"{args.suite} {args.method}/{mode} gain {gain_key}", m))
+        if args.against is not None:
+            before = json.loads(args.against.read_text())
+            for line in differences(before, scores.per_run):
+                print(line)
+        if args.per_run is not None:
+            with atomic_write(args.per_run, force=args.force) as tmp:
+                tmp.write_text(json.dumps(_json_ready(scores.per_run), indent=1))
+    except (RimlessError, OSError, ValueError) as exc:
+        print(f"devloop: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,156 @@
+"""The development loop (``benchmarks/devloop.py``): its runs, its settings, its scores."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import json
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+from rimless.errors import RimlessError
+from rimless.sim import SimSpec
+
+_PATH = Path(__file__).resolve().parents[2] / "benchmarks" / "devloop.py"
+
+
+@pytest.fixture(scope="module")
+def devloop() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("rimless_benchmarks_devloop", _PATH)
+    if spec is None or spec.loader is None:
+        pytest.fail(f"{_PATH} not found beside the source tree")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up while executing it
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_probe_is_drawn_the_same_for_a_seed_within_its_ranges(devloop: ModuleType) -> None:
+    a, b = devloop.probe_specs(7, runs=12), devloop.probe_specs(7, runs=12)
+    assert a == b
+    assert devloop.probe_specs(8, runs=12) != a
+    assert len(devloop.probe_specs()) == devloop.PROBE_RUNS
+    assert [s.case for s in a[:4]] == ["rover-tripod", "rover-sync", "rover-rough", "rover-rough"]
+    assert a[3].gait == "tripod"
+    for s in a:
+        assert 0.5 <= s.speed_rad_s <= 5.0
+        assert 0.05 <= s.current_gain <= 3.0
+        assert 0.7 <= s.load_scale <= 1.5
+        assert s.spoke_count in (3, 4, 5)
+        assert s.tuning is not None
+        assert 4.0 <= s.tuning.velocity_bandwidth_hz <= 40.0
+        assert s.compliance is not None
+        assert 0.001 <= s.compliance.spoke_static_deflection_m <= 0.008
+        assert 0.008 <= s.compliance.foot_timeconst_s <= 0.03
+    assert len({devloop.run_key(s) for s in a}) == len(a)
+
+
+def test_benchmark_runs_at_both_gains(devloop: ModuleType) -> None:
+    from rimless.bench.quality import CURRENT_GAINS
+    from rimless.sim import suite
+
+    runs = devloop.suite_runs("benchmark")
+    assert len(runs) == len(CURRENT_GAINS) * len(suite("benchmark"))
+    assert {s.current_gain for s in runs} == set(CURRENT_GAINS)
+    with pytest.raises(RimlessError, match="suite"):
+        devloop.suite_runs("nope")
+
+
+def test_settings_are_literals_applied_to_existing_constants(
+    devloop: ModuleType, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from rimless.detect import template
+
+    assert devloop.parse_setting("rimless.detect.template.RAMP_HALF_FRACTION=0.5") == (
+        "rimless.detect.template",
+        "RAMP_HALF_FRACTION",
+        0.5,
+    )
+    assert devloop.parse_setting("a.B=(1, 2)")[2] == (1, 2)
+    for bad in ("nodot=1", "a.B", "a.B=open('x')", "=1"):
+        with pytest.raises(RimlessError, match="--set"):
+            devloop.parse_setting(bad)
+    monkeypatch.setattr(template, "RAMP_HALF_FRACTION", template.RAMP_HALF_FRACTION)
+    devloop.apply_settings([("rimless.detect.template", "RAMP_HALF_FRACTION", 0.125)])
+    assert template.RAMP_HALF_FRACTION == 0.125
+    with pytest.raises(RimlessError, match="has no"):
+        devloop.apply_settings([("rimless.detect.template", "NOT_A_CONSTANT", 1)])
+
+
+def test_differences_name_the_runs_that_changed(devloop: ModuleType) -> None:
+    base = {"accuracy": 0.9, "touchdowns_matched": 3, "touchdowns_true": 4, "touchdowns_false": 1}
+    before = {"a@1": base, "b@1": base}
+    after = {"a@1": base, "b@1": {**base, "touchdowns_false": 2}}
+    assert devloop.differences(before, before) == []
+    (line,) = devloop.differences(before, after)
+    assert line.startswith("b@1:")
+    assert "false 1 -> 2" in line
+
+
+def _tiny_runs(name: str, *, probe_seed: int = 0) -> list[SimSpec]:
+    del probe_seed
+    spec = SimSpec(name="t1_rover-tripod", case="rover-tripod", duration_s=2.0, seed=3)
+    if name == "benchmark":
+        lifted = SimSpec(name="t2_rover-lifted", case="rover-lifted", duration_s=2.0, seed=4)
+        return [dataclasses.replace(s, current_gain=g) for s in (spec, lifted) for g in (1.0, 0.1)]
+    return [dataclasses.replace(spec, current_gain=0.3)]
+
+
+def test_scores_pool_the_driving_runs_per_gain_like_evaluate(
+    devloop: ModuleType,
+    monkeypatch: pytest.MonkeyPatch,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from rimless.detect import detect
+    from rimless.evaluate import evaluate
+    from rimless.io import read_recording
+
+    monkeypatch.setattr(devloop, "suite_runs", _tiny_runs)
+    assert devloop.main(["simulate", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
+    scores = devloop.score_suite("benchmark", cache=tmp_path, jobs=1)
+    # the lifted rover is not a driving case: one run per gain, scored alone
+    assert sorted(scores.pooled) == ["0.1", "1"]
+    assert sorted(scores.per_run) == ["t1_rover-tripod@0.1", "t1_rover-tripod@1"]
+    for gain in (1.0, 0.1):
+        rec = read_recording(tmp_path / "benchmark" / f"t1_rover-tripod@{gain:g}.h5")
+        res = detect(rec, method="ours", online=True)
+        truth = dict(rec.ground_truth_contact)
+        want = evaluate(
+            truth,
+            {m: res.contact[m] for m in truth},
+            sample_rate_hz=rec.sample_rate_hz,
+            observable={m: rec.observable(m) for m in truth},
+        ).pooled.to_dict()
+        got = scores.pooled[f"{gain:g}"]
+        for key in ("accuracy", "touchdowns_true", "touchdowns_matched", "touchdowns_false"):
+            assert got[key] == want[key], key
+    # end to end: per-run figures written, refused without --force, compared
+    per_run = tmp_path / "base.json"
+    args = ["score", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]
+    assert devloop.main([*args, "--per-run", str(per_run)]) == 0
+    assert set(json.loads(per_run.read_text())) == set(scores.per_run)
+    assert devloop.main([*args, "--per-run", str(per_run)]) == 2
+    capsys.readouterr()
+    # a band of 100 noise sigmas: every decision changes, and the runs that changed are named
+    # (jobs 1 sets the constant in this process: monkeypatch puts it back)
+    from rimless.detect import ours
+
+    monkeypatch.setattr(ours, "K_SIGMA", ours.K_SIGMA)
+    wide = "rimless.detect.ours.K_SIGMA=100.0"
+    assert devloop.main([*args, "--set", wide, "--against", str(per_run)]) == 0
+    out = capsys.readouterr().out
+    assert "benchmark ours/online gain 1: accuracy" in out
+    assert "t1_rover-tripod@" in out
+
+
+def test_scoring_an_uncached_suite_says_how_to_simulate_it(
+    devloop: ModuleType, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert devloop.main(["score", "probe", "--cache", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "not simulated" in err
+    assert "devloop.py simulate probe" in err
