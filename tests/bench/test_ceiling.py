@@ -3,10 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import math
-import sys
-from pathlib import Path
 from types import ModuleType
 
 import numpy as np
@@ -14,19 +11,12 @@ import pytest
 
 from rimless.bench.synthetic import synthetic_recording
 from rimless.recording import MotorTrace
-
-_PATH = Path(__file__).resolve().parents[2] / "benchmarks" / "ceiling.py"
+from tests.bench._scripts import load_script
 
 
 @pytest.fixture(scope="module")
 def ceiling() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("rimless_benchmarks_ceiling", _PATH)
-    if spec is None or spec.loader is None:
-        pytest.fail(f"{_PATH} not found beside the source tree")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up while executing it
-    spec.loader.exec_module(module)
-    return module
+    return load_script("ceiling")
 
 
 def test_shifted_repeats_the_ends(ceiling: ModuleType) -> None:

@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import json
-import sys
 from pathlib import Path
 from types import ModuleType
 
@@ -13,19 +11,12 @@ import pytest
 
 from rimless.errors import RimlessError
 from rimless.sim import SimSpec
-
-_PATH = Path(__file__).resolve().parents[2] / "benchmarks" / "devloop.py"
+from tests.bench._scripts import load_script
 
 
 @pytest.fixture(scope="module")
 def devloop() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("rimless_benchmarks_devloop", _PATH)
-    if spec is None or spec.loader is None:
-        pytest.fail(f"{_PATH} not found beside the source tree")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up while executing it
-    spec.loader.exec_module(module)
-    return module
+    return load_script("devloop")
 
 
 def test_probe_is_drawn_the_same_for_a_seed_within_its_ranges(devloop: ModuleType) -> None:
