@@ -74,9 +74,10 @@ level set too high (the warm-up period was all contact, e.g. a positive contact 
 negative end on a tripod gait) sees the real air phases as "below the band" = contact and never
 moves. Once per spoke period turned, the template's flat bottom
 (:meth:`PhaseMap.low_flat_level`: longer than ``LOW_FLAT_FRACTION`` of the period, at the
-template's minimum, not descending along it) more than the band below ``b`` is taken as the air
-and ``b`` moves there. A wheel that never leaves the ground has no such stretch: its current
-follows the gravity curve (a ramp through the air level). The flat bottom must also be above
+template's minimum, not descending along it; where the other wheels carry the load, not
+descending in both its halves, ``RAMP_HALF_FRACTION``) more than the band below ``b`` is taken
+as the air and ``b`` moves there. A wheel that never leaves the ground has no such stretch: its
+current follows the gravity curve (a ramp through the air level). The flat bottom must also be above
 zero direction-normalised current (in the air the drive supplies the friction torque,
 ``sgn(w) I > 0``; a flat stretch below zero is the load driving the wheel, a stance's negative
 end with the other wheels sharing the load), unless the other wheels' air levels are there too
