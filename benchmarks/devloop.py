@@ -33,7 +33,7 @@ replaces a module constant in every worker before detecting (a literal, read by
 ``score`` prints one line per gain (accuracy, F1, touchdown recall, false touchdowns per true
 one, latency median / p95 in ms); ``--per-run FILE`` writes every run's own figures as JSON and
 ``--against FILE`` prints the runs whose figures differ from such a file. Simulating the three
-suites takes about a minute on 2 cores (``--jobs``), scoring one about 35 s.
+suites takes about 20 s on 2 cores (``--jobs``), scoring one about 35 s.
 """
 
 from __future__ import annotations
@@ -53,7 +53,9 @@ from typing import Any, TypeVar
 import numpy as np
 
 from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, Pooled
+from rimless.detect import detect
 from rimless.errors import RimlessError
+from rimless.io import read_recording, write_recording
 from rimless.io.atomic import atomic_write, check_writable
 from rimless.params import load_params
 from rimless.sim import SimSpec, suite
@@ -140,8 +142,6 @@ def _map(fn: Callable[[_T], _R], items: Sequence[_T], *, jobs: int) -> list[_R]:
 
 
 def _simulate(job: tuple[SimSpec, str]) -> str:
-    from rimless.io import write_recording
-
     spec, path = job
     if not Path(path).exists():
         write_recording(path, spec.run(params=load_params()))
@@ -182,9 +182,6 @@ def apply_settings(settings: Sequence[tuple[str, str, Any]]) -> None:
 def _detect(
     job: tuple[SimSpec, str, str, bool, tuple[tuple[str, str, Any], ...]],
 ) -> tuple[str, dict[str, np.ndarray], dict[str, np.ndarray]]:
-    from rimless.detect import detect
-    from rimless.io import read_recording
-
     spec, path, method, online, settings = job
     apply_settings(settings)
     rec = read_recording(path)
@@ -213,8 +210,6 @@ def score_suite(
     probe_seed: int = PROBE_SEED,
 ) -> Scores:
     """Detect and score every cached run of suite ``name`` (module docstring)."""
-    from rimless.io import read_recording
-
     specs = suite_runs(name, probe_seed=probe_seed)
     missing = [run_key(s) for s in specs if not _path(cache, name, s).exists()]
     if missing:
@@ -264,14 +259,6 @@ def differences(before: dict[str, dict[str, Any]], after: dict[str, dict[str, An
     return lines
 
 
-def _json_ready(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _json_ready(v) for k, v in value.items()}
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -319,7 +306,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(line)
         if args.per_run is not None:
             with atomic_write(args.per_run, force=args.force) as tmp:
-                tmp.write_text(json.dumps(_json_ready(scores.per_run), indent=1))
+                tmp.write_text(json.dumps(scores.per_run, indent=1))
     except (RimlessError, OSError, ValueError) as exc:
         print(f"devloop: error: {exc}", file=sys.stderr)
         return 2

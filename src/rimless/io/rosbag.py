@@ -489,15 +489,16 @@ def _stamps(
     # the time origin of the stamps: the recording's own (``time_origin_ns``, a ROS time), else
     # 0, or as far after 0 as a first sample before 0 needs (a jittered first stamp, samples
     # before a trigger): stamps are unsigned, and the reader takes the origin back off
-    origin = attrs.get("time_origin_ns")
-    given = isinstance(origin, int) and not isinstance(origin, bool)
-    origin_ns = origin if isinstance(origin, int) and given else 0
+    raw = attrs.get("time_origin_ns")
+    given = raw if isinstance(raw, int) and not isinstance(raw, bool) else None
+    origin_ns = 0 if given is None else given
     stamps = origin_ns + np.round(np.asarray(time_s, dtype=np.float64) * 1e9).astype(np.int64)
     if stamps.size and stamps[0] < 0:
-        if given:
+        if given is not None:
             raise RecordingError(
-                f"{where}: time {float(time_s[0]):g} s is before 0 of the recording's time origin "
-                f"(attribute time_origin_ns = {origin_ns}): it cannot be a ROS time stamp"
+                f"{where}: time {float(time_s[0]):g} s from the recording's time origin "
+                f"(attribute time_origin_ns = {given}) is before ROS time 0: it cannot be a "
+                "ROS time stamp"
             )
         shift = -int(stamps[0])
         origin_ns += shift
