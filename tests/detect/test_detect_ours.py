@@ -95,6 +95,24 @@ def test_ours_warm_up_reference_spans_the_period_turned_at_a_slow_wheel() -> Non
             assert res.contact[m][seen].mean() >= 0.96, (seed, m, res.contact[m][seen].mean())
 
 
+def test_ours_warm_up_does_not_end_at_a_common_stance_end_lifted_by_an_offset() -> None:
+    """A five-spoke synchronous gait (always in contact) whose current sensor reads 0.3 A high:
+    the stances' flat negative ends are above zero, so the warm-up's zero rule no longer refuses
+    them as the air; every wheel being low together does (``WARM_LOAD_SPREADS``; without it two
+    wheels published air gaps and the run's accuracy was 0.957)."""
+    from rimless.bench.robustness import offset_current
+    from rimless.detect import detect
+    from rimless.sim import suite
+
+    spec = next(s for s in suite("benchmark") if s.name == "bench18_rover-sync")
+    rec = offset_current(spec.run(params=load_params(None)), offset_a=0.3)
+    res = detect(rec, method="ours", online=True, params=spec.params(load_params(None)))
+    for m in rec.motor_ids:
+        seen = rec.observable(m)
+        assert rec.ground_truth_contact[m][seen].mean() > 0.99
+        assert res.contact[m][seen].mean() >= 0.99, (m, res.contact[m][seen].mean())
+
+
 @pytest.mark.parametrize("median", [ours.FLAT_MEDIAN_SAMPLES, 1])
 def test_ours_warm_up_flat_air_survives_an_isolated_spike(
     median: int, monkeypatch: pytest.MonkeyPatch
@@ -112,7 +130,8 @@ def test_ours_warm_up_flat_air_survives_an_isolated_spike(
     curve = 0.05 + 0.5 * np.sin(np.linspace(0.2, -0.6, ang.size)) + rng.normal(0.0, 0.01, 30)
 
     def level(win: np.ndarray) -> float | None:
-        return OursCore._flat_level(ang, win, 0.01, 0.5, 0.25)
+        fit = OursCore._flat_fit(ang, win, 0.01, 0.5, 0.25)
+        return None if fit is None else fit[0]
 
     assert level(air) == pytest.approx(0.05, abs=0.01)
     assert level(curve) is None
@@ -120,6 +139,29 @@ def test_ours_warm_up_flat_air_survives_an_isolated_spike(
         assert level(spiked) == pytest.approx(0.05, abs=0.01)
     else:
         assert level(spiked) is None
+
+
+def test_ours_warm_up_flat_air_below_zero_after_a_liftoff() -> None:
+    """The warm-up's flat-air test takes a flat stretch significantly below zero (a sensor
+    offset of -40 mA below the friction current, current gain 0.1) as the air only where the
+    current before it held a stance's negative end lower than it by more than the band: the
+    upward step of a liftoff. A flat stretch the current descended into (a stance's flat
+    negative end) is not, nor one whose lower current came before a contact curve's positive
+    part (the start-up's transient, an earlier stance)."""
+    rng = np.random.default_rng(7)
+    sigma, band, ell = 0.01, 0.03, 13
+    floor = -0.045  # the stretch's level, -0.04, less K_SIGMA standard errors
+
+    def after(before: np.ndarray) -> bool:
+        noisy = before + rng.normal(0.0, sigma, before.size)
+        return OursCore._after_a_liftoff(noisy, ell, floor, sigma, band)
+
+    negative_end = np.full(60, -0.1)
+    descent = np.linspace(0.2, -0.04, 60)
+    assert after(np.concatenate([descent, negative_end]))
+    assert not after(descent)  # no lower current: a stance's negative end itself
+    assert not after(np.concatenate([negative_end, descent]))  # a positive part since
+    assert not after(np.full(60, -0.06))  # lower, but by less than the band
 
 
 def test_ours_holds_a_stance_whose_current_comes_back_into_the_band_briefly() -> None:

@@ -99,13 +99,20 @@ no structure at all after half a spoke period turned (a free-spinning wheel: mos
 within the band, or the means of ``_FLAT_MEAN`` samples within ``K_SIGMA`` of their own noise
 around the median; a contact curve turns its gravity term through the window), air. At the end
 of the warm-up ``b`` is the median over the provisional air (if a quarter of the period or
-more), else over the period. The warm-up ends early, in the air, at a flat stretch: the last
-``FLAT_AIR_ANGLES`` of the period turned, whose quadratic fit varies (plus ``K_SIGMA``
-standard errors) by less than ``FLAT_AIR_STRUCTURE`` of the structure seen so far (a contact
-curve turns its gravity term by ~0.3 of its amplitude over that angle; the structure is the
-larger of the wheel's own and the median of the other wheels', the same drive on every wheel),
-at a level not significantly below zero and not above the warm-up's median by more than the
-band; ``b`` is its mean and the amplitude at least that structure (a stance that is a
+more), else over the period. The warm-up ends early, in the air, at a flat stretch: the
+longest of the last ``FLAT_AIR_ANGLES`` of the period turned (a quarter down to a sixteenth,
+in steps of a sixty-fourth: the stretch grows with the air phase) whose quadratic fit varies
+(plus ``K_SIGMA`` standard errors) by less than ``FLAT_AIR_STRUCTURE`` of the structure seen so
+far (a contact curve turns its gravity term by ~0.3 of its amplitude over that angle; the
+structure is the larger of the wheel's own and the median of the other wheels', the same drive
+on every wheel), at a level not above the warm-up's median by more than the band and not
+significantly below zero, unless the current before it held a stance's negative end lower
+than it by more than the band (:meth:`OursCore._after_a_liftoff`: the upward step of a liftoff;
+a sensor offset below the friction current puts the air below zero, -40 mA at SCOUT's 0.1x
+current scale, where a flat stretch that is the lowest current seen is still a stance's
+negative end), and not while every other wheel is low too (``WARM_LOAD_SPREADS``: a synchronous
+gait's common stance end, whatever the offset); ``b`` is its mean and the amplitude at least
+that structure (a stance that is a
 positive bump only, then the air: the running median lies between the two and the band around
 it tells neither). A wheel that does not turn keeps its state (the map is neither tested nor
 learnt) unless the evidence is unambiguous (a stall or jam: the residual above the band at
@@ -162,6 +169,7 @@ __all__ = [
     "QUIET_PEAK_BANDS",
     "STANCE_BANDS",
     "STANCE_CONFIRM_S",
+    "WARM_LOAD_SPREADS",
     "OursCore",
     "decide_again",
     "decide_offline",
@@ -196,10 +204,19 @@ the prior says a foot upright is not expected there. Benchmark gain 1 / 0.1 accu
 other sets unchanged; 0.5 was within 0.001 of it."""
 DEEP_FACTOR = 1.0
 """A liftoff from below needs the stance to have reached -DEEP_FACTOR th."""
-FLAT_AIR_ANGLES = (0.25, 0.125, 0.0625)
+FLAT_AIR_ANGLES = tuple(k / 64 for k in range(16, 3, -1))
 """Warm-up: a flat stretch of one of these fractions of the spoke period turned (the last
-samples) is the air; the shorter ones catch the air phases of slow wheels (the sixteenth: the
-generalization suite's tripods at 0.25 and 0.5 rad/s 0.922 / 0.951 -> 0.933 / 0.953)."""
+samples) is the air, the longest first: from a quarter down to a sixteenth (the shorter ones
+catch the air phases of slow wheels; the sixteenth: the generalization suite's tripods at 0.25
+and 0.5 rad/s 0.922 / 0.951 -> 0.933 / 0.953) in steps of a quarter of the shortest, so that
+the stretch tested grows with the air phase instead of waiting for the next length to fit in
+it: with only 1/4, 1/8 and 1/16 a stretch of the last quarter held the stance before the air
+until a quarter period into it, the eighth being too noisy at current gain 0.1. Benchmark
+driving cases (online, ``benchmarks/devloop.py``, both with the liftoff rule of
+:meth:`OursCore._after_a_liftoff`), gain 1 / 0.1: accuracy 0.9166 / 0.8805 -> 0.9187 /
+0.8817, false touchdowns per true one 0.040 / 0.043 -> 0.039 / 0.043; generalization 0.9265 ->
+0.9276; probe 0.8680 -> 0.8697 (steps of an eighth of a quarter: 0.9181 / 0.8812, 0.9271,
+0.8695; the ladder up to half a period instead of a quarter: 0.9167 / 0.8812)."""
 LIFTOFF_CONFIRM_S = 0.03
 """A liftoff from below (the current back from the stance's negative end into the band) is taken
 once the current has been back in the band this long, s (at 100 Hz: four samples in a row;
@@ -261,6 +278,19 @@ QUIET_FORGET = 0.5
 """Once per spoke period turned off its gait, the wheel's template memory is scaled by this, so
 that it relearns the current (its forgetting of 16 spoke periods would keep the old stances'
 labels for tens of periods, and publish them again once they sink under twice the band)."""
+WARM_LOAD_SPREADS = 0.25
+"""Warm-up: a flat stretch is not the air while every other wheel's current is below its warm-up
+median by more than this many of its spreads (its AMPLITUDE_QUANTILE deviation from the
+median; :meth:`OursCore._all_low`): the rover's weight is on some foot at every instant, so a
+stretch that all wheels spend low together is a synchronous gait's common stance end, whatever
+its level. The zero rule beside it (a level not significantly below zero) hinges on the
+sensor's offset: under a common offset of +0.3 A x gain the flat negative ends of bench18 at
+gain 1 (synchronous, always in contact; wheels 05 and 06, the other wheels 0.29 to 0.62 spreads
+below their medians) were above zero, taken as the air, and its accuracy fell 0.999 -> 0.957;
+with this test 0.999. At 0.5 they passed. The converse (another wheel well above its median:
+the air even below zero) is no test: under -0.3 A x gain the air stretches the zero rule
+rejected showed 0.07 to 0.84 spreads, stances' flat negative ends 0.72 to 1.2
+(``docs/detection-log.md``, 2026-12-24, 20-22 UTC)."""
 LAYER_MACHINE, LAYER_MAP, LAYER_WARM_UP, LAYER_HELD = 0, 1, 2, 3
 """What published each decision (:attr:`OursCore.last_layers`): the state machine, the gait-phase
 map, the warm-up, or nothing (a disabled drive: the last decision held)."""
@@ -396,9 +426,10 @@ class OursCore:
         # plus K_SIGMA standard errors, is below FLAT_AIR_STRUCTURE (per quarter period) of
         # the structure seen (the AMPLITUDE_QUANTILE deviation from the median), at a level not
         # significantly below zero direction-normalised current (the drive supplies the
-        # friction torque in the air) and not above the warm-up's median by more than the band
-        # (a flat high current is a load); the longest stretch first, the shorter for slow
-        # wheels whose air phase turns less than it
+        # friction torque in the air) unless it is where a liftoff went (_after_a_liftoff), not
+        # above the warm-up's median by more than the band (a flat high current is a load), and
+        # not while every other wheel is low too (_all_low); the longest stretch first, the
+        # shorter for slow wheels whose air phase turns less than it
         count = self._mv_count[i]
         ang = self._mv_angle[i, :count]
         vals = self._mv_value[i, :count]
@@ -423,25 +454,81 @@ class OursCore:
         ]
         if peers:
             structure = max(structure, sorted(peers)[len(peers) // 2])
-        for fraction in FLAT_AIR_ANGLES:
-            start = int(np.searchsorted(ang, ang[-1] - fraction * self.period, side="left"))
-            level = self._flat_level(ang[start:], vals[start:], sigma, structure, fraction)
-            if (
-                start >= _FLAT_MIN
-                and level is not None
-                and level <= med + BAND_FRACTION * structure
+        band = BAND_FRACTION * structure
+        starts = [
+            int(np.searchsorted(ang, ang[-1] - fraction * self.period, side="left"))
+            for fraction in FLAT_AIR_ANGLES
+        ]
+        shortest = count - starts[-1]  # samples in the shortest stretch
+        for fraction, start in zip(FLAT_AIR_ANGLES, starts, strict=True):
+            fit = self._flat_fit(ang[start:], vals[start:], sigma, structure, fraction)
+            if start < _FLAT_MIN or fit is None:
+                continue
+            level, se = fit
+            if level > med + band:
+                continue
+            if level <= -2.0 * K_SIGMA * se and not self._after_a_liftoff(
+                vals[count - hist.size : start], shortest, level - K_SIGMA * se, sigma, band
             ):
-                self.b[i] = self.direction[i] * level
-                air = float(np.quantile(np.abs(hist - level), AMPLITUDE_QUANTILE))
-                self.amp[i] = max(air, structure)
-                return True
+                continue
+            # nor while every other wheel is low too (_all_low: a synchronous gait's common
+            # stance end, above zero too where the sensor's offset is)
+            if self._all_low(i, count - start):
+                continue
+            self.b[i] = self.direction[i] * level
+            air = float(np.quantile(np.abs(hist - level), AMPLITUDE_QUANTILE))
+            self.amp[i] = max(air, structure)
+            return True
         return False
 
+    def _all_low(self, i: int, rows: int) -> bool:
+        # warm-up, wheel i, its last `rows` samples: is every other wheel's direction-normalised
+        # current meanwhile below its median (over the last _FLAT_HISTORY_S of rows) by more
+        # than WARM_LOAD_SPREADS of its spread (its AMPLITUDE_QUANTILE deviation from that
+        # median)? The rover's weight is on some foot at every instant, so a stretch that every
+        # wheel spends low is the negative end of a synchronous gait's stances, not the air,
+        # whatever the current's offset (as _load_share does with the templates). False
+        # without two other wheels that have turned, or if the stretch is more than half the
+        # history
+        x = np.asarray(self._warm_buf[-self._flat_history :]) * np.asarray(self.direction)
+        if rows < _FLAT_MIN or rows > x.shape[0] // 2:
+            return False
+        med = np.median(x, axis=0)
+        spread = np.quantile(np.abs(x - med), AMPLITUDE_QUANTILE, axis=0)
+        recent = x[-rows:].mean(axis=0)
+        others = [
+            float((recent[j] - med[j]) / spread[j])
+            for j in range(x.shape[1])
+            if j != i and self.started[j] and self.turned[j] > 0.0 and spread[j] > 0.0
+        ]
+        return len(others) >= 2 and max(others) < -WARM_LOAD_SPREADS
+
     @staticmethod
-    def _flat_level(
+    def _after_a_liftoff(
+        before: np.ndarray, ell: int, floor: float, sigma: float, band: float
+    ) -> bool:
+        # warm-up: is a flat stretch significantly below zero, at least at `floor`, where a
+        # liftoff from a stance's negative end went? Since the current `before` it was last
+        # above `floor` by more than the band (a contact curve's positive part, the start-up's
+        # transient), a mean of `ell` samples (the shortest flat stretch's) was below `floor` by
+        # more than the band and K_SIGMA of its noise: the upward step out of a stance into the
+        # air, whatever the air's sign (a sensor offset below the friction current)
+        ell = max(ell, _FLAT_MIN)
+        before = median_filter(before, size=FLAT_MEDIAN_SAMPLES, mode="nearest")
+        high = np.flatnonzero(before > floor + band)
+        if high.size:
+            before = before[high[-1] + 1 :]
+        if before.size < ell:
+            return False
+        csum = np.concatenate(([0.0], np.cumsum(before)))
+        low = float(((csum[ell:] - csum[:-ell]) / ell).min())
+        return low + K_SIGMA * sigma / math.sqrt(ell) + band < floor
+
+    @staticmethod
+    def _flat_fit(
         ang: np.ndarray, win: np.ndarray, sigma: float, structure: float, fraction: float
-    ) -> float | None:
-        # the mean of a flat stretch (_flat_air), None if it is not flat or too short
+    ) -> tuple[float, float] | None:
+        # the mean of a flat stretch and its standard error, None if it is not flat or too short
         nwin = win.size
         if nwin < _FLAT_MIN:
             return None
@@ -476,9 +563,7 @@ class OursCore:
         level = t0 / s0
         if max(ends) - min(ends) + K_SIGMA * se >= allowed:
             return None
-        if level <= -2.0 * K_SIGMA * se:
-            return None
-        return level
+        return level, se
 
     def _provisional(self, sigma: np.ndarray, dphi: np.ndarray) -> None:
         # warm-up evidence, starting from contact (a rover at power-up stands on its wheels):
