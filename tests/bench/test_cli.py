@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from rimless.bench import SECTIONS, quality, run_bench, scaling, throughput
+from rimless.bench.onboard import PASSES
 from rimless.cli.main import main
 
 
@@ -84,6 +85,10 @@ def test_quick_scaling_onboard_simulator_sections() -> None:
         assert row["peak_rss_growth_bytes"] >= 0
         assert 0.0 <= row["contact_fraction"] <= 1.0
     assert report["onboard"]["tick"]["n_ticks"] > 0
+    for tick in report["onboard"]["per_detector"].values():
+        # the pass with the least median of PASSES passes, every pass's median beside it
+        assert len(tick["pass_medians_us"]) == PASSES
+        assert tick["median_us"] == min(tick["pass_medians_us"])
     assert report["onboard"]["dds_latency"] == "not measured: no onboard node yet"
     assert report["simulator"]["real_time_factor"] > 0
     statuses = {t["name"]: t["status"] for t in report["targets"]}

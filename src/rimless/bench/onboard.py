@@ -4,6 +4,11 @@ An onboard node receives one sample of every motor per tick (10 ms at 100 Hz) an
 its decisions within the tick. This section feeds a recording to the streaming core one tick
 at a time, as the node would, and times each ``process`` call with
 :func:`time.perf_counter_ns`. The first ticks (before the detector is warmed up) are timed too.
+Each detector makes :data:`PASSES` passes over the recording, each with a fresh core, and the
+figures are those of the pass with the least median tick, as the offline pipeline's are its
+best of three repeats: on a shared machine the same code's median moves by half within minutes
+(the README's timings), and a node on the rover has its CPU to itself. Every pass's median is
+reported beside it.
 DDS (ROS 2 middleware) latency needs an onboard node, which does not exist yet.
 """
 
@@ -32,10 +37,13 @@ from rimless.detect import (
 from rimless.params import Params, load_params
 from rimless.recording import Recording
 
-__all__ = ["BUDGET_US", "HEADLINE_METHOD", "measure_onboard", "tick_durations_ns"]
+__all__ = ["BUDGET_US", "HEADLINE_METHOD", "PASSES", "measure_onboard", "tick_durations_ns"]
 
 BUDGET_US = 10_000.0
 """One tick at 100 Hz, microseconds."""
+
+PASSES = 3
+"""Passes over the recording per detector (module docstring: the least median's pass counts)."""
 
 HEADLINE_METHOD = "ours"
 """The detector the onboard target applies to: the default (``rimless detect``'s)."""
@@ -98,10 +106,15 @@ def measure_onboard(*, quick: bool, progress: Callable[[str], None]) -> Section:
     ticks = len(recording)
     detectors: dict[str, Any] = {}
     for name, factory in _FACTORIES.items():
-        progress(f"onboard: {name}, {ticks} ticks of {len(recording.motors)} motors")
-        process = factory(params, recording)
-        stats = tick_stats(tick_durations_ns(process, block, ticks=ticks))
-        detectors[name] = stats.to_dict()
+        progress(
+            f"onboard: {name}, {PASSES} passes of {ticks} ticks of {len(recording.motors)} motors"
+        )
+        passes = [
+            tick_stats(tick_durations_ns(factory(params, recording), block, ticks=ticks))
+            for _ in range(PASSES)
+        ]
+        best = min(passes, key=lambda stats: stats.median_us)
+        detectors[name] = best.to_dict() | {"pass_medians_us": [p.median_us for p in passes]}
     head = detectors[HEADLINE_METHOD]
     data: dict[str, Any] = {
         "detector": HEADLINE_METHOD,

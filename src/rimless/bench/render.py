@@ -220,18 +220,23 @@ def _onboard(section: Mapping[str, Any]) -> RenderableType:
         f"{section.get('motors', '?')} motors (budget {_fmt(section.get('budget_us'), '{:.0f}')}"
         " us at 100 Hz)"
     )
-    for col in ("detector", "ticks", "median us", "p99 us", "max us"):
+    for col in ("detector", "ticks", "median us", "p99 us", "max us", "every pass's median us"):
         table.add_column(col, justify="right" if col != "detector" else "left")
     for name, tick in section.get("per_detector", {}).items():
         star = " (target)" if name == section.get("detector") else ""
+        medians = tick.get("pass_medians_us") or []
         table.add_row(
             f"{name}{star}",
             _fmt(tick.get("n_ticks"), "{:.0f}"),
             _fmt(tick.get("median_us"), "{:.1f}"),
             _fmt(tick.get("p99_us"), "{:.1f}"),
             _fmt(tick.get("max_us"), "{:.0f}"),
+            " / ".join(_fmt(v, "{:.0f}") for v in medians) or "-",
         )
-    table.caption = f"DDS latency: {section.get('dds_latency', '-')}"
+    table.caption = (
+        "the pass with the least median of each detector's passes, each with a fresh core; "
+        f"DDS latency: {section.get('dds_latency', '-')}"
+    )
     return table
 
 
