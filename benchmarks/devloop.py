@@ -32,7 +32,10 @@ replaces a module constant in every worker before detecting (a literal, read by
 
 ``score`` prints one line per gain (accuracy, F1, touchdown recall, false touchdowns per true
 one, latency median / p95 in ms); ``--per-run FILE`` writes every run's own figures as JSON and
-``--against FILE`` prints the runs whose figures differ from such a file. Simulating the three
+``--against FILE`` prints the runs whose figures differ from such a file. ``--perturb NAME``
+detects and scores every run perturbed by one of the benchmark's robustness perturbations
+(:data:`rimless.bench.robustness.PERTURBATIONS`, e.g. ``offset-0.3A``), drawn from the run's
+own seed. Simulating the three
 suites takes about 20 s on 2 cores (``--jobs``), scoring one about 35 s.
 """
 
@@ -53,15 +56,18 @@ from typing import Any, TypeVar
 import numpy as np
 
 from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, Pooled
+from rimless.bench.robustness import PERTURBATIONS
 from rimless.detect import detect
 from rimless.errors import RimlessError
 from rimless.io import read_recording, write_recording
 from rimless.io.atomic import atomic_write, check_writable
 from rimless.params import load_params
+from rimless.recording import Recording
 from rimless.sim import SimSpec, suite
 from rimless.sim.config import Compliance, DriveTuning
 
 SUITES = ("benchmark", "generalization", "probe")
+PERTURBATION_NAMES = tuple(p.name for p in PERTURBATIONS)
 PROBE_RUNS = 60
 PROBE_SEED = 20261225
 PROBE_DURATION_S = 12.0
@@ -179,12 +185,25 @@ def apply_settings(settings: Sequence[tuple[str, str, Any]]) -> None:
         setattr(mod, name, value)
 
 
-def _detect(
-    job: tuple[SimSpec, str, str, bool, tuple[tuple[str, str, Any], ...]],
-) -> tuple[str, dict[str, np.ndarray], dict[str, np.ndarray]]:
-    spec, path, method, online, settings = job
-    apply_settings(settings)
+def _recording(path: Path | str, spec: SimSpec, perturbation: str | None) -> Recording:
+    # a cached run as detected and scored: as simulated, or perturbed from the run's own seed
     rec = read_recording(path)
+    if perturbation is None:
+        return rec
+    pert = next((p for p in PERTURBATIONS if p.name == perturbation), None)
+    if pert is None:
+        raise RimlessError(
+            f"--perturb: must be one of {', '.join(PERTURBATION_NAMES)}, got {perturbation!r}"
+        )
+    return pert.apply(rec, spec.current_gain, spec.seed)
+
+
+def _detect(
+    job: tuple[SimSpec, str, str, bool, tuple[tuple[str, str, Any], ...], str | None],
+) -> tuple[str, dict[str, np.ndarray], dict[str, np.ndarray]]:
+    spec, path, method, online, settings, perturbation = job
+    apply_settings(settings)
+    rec = _recording(path, spec, perturbation)
     res = detect(rec, method=method, online=online, params=spec.params(load_params()))
     contact = {m: np.asarray(v) for m, v in res.contact.items()}
     probability = {m: np.asarray(v) for m, v in res.probability.items()}
@@ -208,8 +227,10 @@ def score_suite(
     settings: Sequence[tuple[str, str, Any]] = (),
     jobs: int = 2,
     probe_seed: int = PROBE_SEED,
+    perturbation: str | None = None,
 ) -> Scores:
-    """Detect and score every cached run of suite ``name`` (module docstring)."""
+    """Detect and score every cached run of suite ``name`` (module docstring), each perturbed
+    by the robustness perturbation named ``perturbation`` if one is given."""
     specs = suite_runs(name, probe_seed=probe_seed)
     missing = [run_key(s) for s in specs if not _path(cache, name, s).exists()]
     if missing:
@@ -217,14 +238,17 @@ def score_suite(
             f"{cache / name}: {len(missing)} runs not simulated (first {missing[0]}); "
             f"run: devloop.py simulate {name} --cache {cache}"
         )
-    work = [(s, str(_path(cache, name, s)), method, online, tuple(settings)) for s in specs]
+    work = [
+        (s, str(_path(cache, name, s)), method, online, tuple(settings), perturbation)
+        for s in specs
+    ]
     decided = _map(_detect, work, jobs=jobs)
     pooled: dict[str, Pooled] = {}
     per_run: dict[str, dict[str, Any]] = {}
     for spec, (key, contact, probability) in zip(specs, decided, strict=True):
         if name == "benchmark" and spec.case not in DRIVING_CASES:
             continue
-        rec = read_recording(_path(cache, name, spec))
+        rec = _recording(_path(cache, name, spec), spec, perturbation)
         gain_key = f"{spec.current_gain:g}" if name == "benchmark" else "own"
         pooled.setdefault(gain_key, Pooled()).add(spec.name, rec, contact, probability)
         one = Pooled()
@@ -269,6 +293,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     score.add_argument("--method", default="ours")
     score.add_argument("--offline", action="store_true", help="the offline form (default online)")
     score.add_argument("--set", dest="settings", action="append", default=[], metavar="M.NAME=V")
+    score.add_argument(
+        "--perturb", choices=PERTURBATION_NAMES, help="a robustness perturbation of every run"
+    )
     score.add_argument("--per-run", type=Path, help="write every run's figures (JSON)")
     score.add_argument("--against", type=Path, help="print the runs that differ from this file")
     score.add_argument("--force", action="store_true", help="overwrite the --per-run file")
@@ -296,10 +323,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             settings=settings,
             jobs=args.jobs,
             probe_seed=args.probe_seed,
+            perturbation=args.perturb,
         )
         mode = "offline" if args.offline else "online"
+        perturbed = f" ({args.perturb})" if args.perturb else ""
         for gain_key, m in sorted(scores.pooled.items()):
-            print(_line(f"{args.suite} {args.method}/{mode} gain {gain_key}", m))
+            print(_line(f"{args.suite}{perturbed} {args.method}/{mode} gain {gain_key}", m))
         if args.against is not None:
             before = json.loads(args.against.read_text())
             for line in differences(before, scores.per_run):

@@ -10,6 +10,7 @@ from types import ModuleType
 import pytest
 
 from rimless.errors import RimlessError
+from rimless.params import load_params
 from rimless.sim import SimSpec
 from tests.bench._scripts import load_script
 
@@ -145,3 +146,39 @@ def test_scoring_an_uncached_suite_says_how_to_simulate_it(
     err = capsys.readouterr().err
     assert "not simulated" in err
     assert "devloop.py simulate probe" in err
+
+
+def test_perturbed_runs_are_detected_and_scored_perturbed(
+    devloop: ModuleType, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """``--perturb 50Hz`` halves every run's samples: the detector and the scoring both see the
+    perturbed recording (as the benchmark's robustness section does), drawn from the run's own
+    seed."""
+    from rimless.bench.robustness import PERTURBATIONS
+    from rimless.detect import detect
+    from rimless.evaluate import evaluate
+    from rimless.io import read_recording
+
+    monkeypatch.setattr(devloop, "suite_runs", _tiny_runs)
+    simulate = ["simulate", "generalization", "--cache", str(tmp_path), "--jobs", "1"]
+    assert devloop.main(simulate) == 0
+    scores = devloop.score_suite("generalization", cache=tmp_path, jobs=1, perturbation="50Hz")
+    (spec,) = _tiny_runs("generalization")
+    pert = next(p for p in PERTURBATIONS if p.name == "50Hz")
+    rec = pert.apply(
+        read_recording(tmp_path / "generalization" / f"{devloop.run_key(spec)}.h5"),
+        spec.current_gain,
+        spec.seed,
+    )
+    res = detect(rec, method="ours", online=True, params=spec.params(load_params(None)))
+    truth = dict(rec.ground_truth_contact)
+    want = evaluate(
+        truth,
+        {m: res.contact[m] for m in truth},
+        sample_rate_hz=rec.sample_rate_hz,
+        observable={m: rec.observable(m) for m in truth},
+    ).pooled.to_dict()
+    assert scores.pooled["own"]["n_samples"] == want["n_samples"]
+    assert scores.pooled["own"]["accuracy"] == want["accuracy"]
+    with pytest.raises(RimlessError, match="--perturb: must be one of"):
+        devloop.score_suite("generalization", cache=tmp_path, jobs=1, perturbation="hail")
