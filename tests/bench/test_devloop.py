@@ -6,11 +6,13 @@ import dataclasses
 import json
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 import pytest
 
 from rimless.errors import RimlessError
-from rimless.params import load_params
+from rimless.params import Params, load_params
+from rimless.recording import Recording
 from rimless.sim import SimSpec
 from tests.bench._scripts import load_script
 
@@ -91,14 +93,29 @@ def _tiny_runs(name: str, *, probe_seed: int = 0) -> list[SimSpec]:
     return [dataclasses.replace(spec, current_gain=0.3)]
 
 
+def _scored_alone(rec: Recording, *, params: Params | None = None) -> dict[str, Any]:
+    # our detector online on one recording, scored by rimless.evaluate (the oracle the
+    # development loop's pooling is checked against)
+    from rimless.detect import detect
+    from rimless.evaluate import evaluate
+
+    res = detect(rec, method="ours", online=True, params=params)
+    truth = dict(rec.ground_truth_contact)
+    scored: dict[str, Any] = evaluate(
+        truth,
+        {m: res.contact[m] for m in truth},
+        sample_rate_hz=rec.sample_rate_hz,
+        observable={m: rec.observable(m) for m in truth},
+    ).pooled.to_dict()
+    return scored
+
+
 def test_scores_pool_the_driving_runs_per_gain_like_evaluate(
     devloop: ModuleType,
     monkeypatch: pytest.MonkeyPatch,
     tmp_path: Path,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
-    from rimless.detect import detect
-    from rimless.evaluate import evaluate
     from rimless.io import read_recording
 
     monkeypatch.setattr(devloop, "suite_runs", _tiny_runs)
@@ -108,15 +125,9 @@ def test_scores_pool_the_driving_runs_per_gain_like_evaluate(
     assert sorted(scores.pooled) == ["0.1", "1"]
     assert sorted(scores.per_run) == ["t1_rover-tripod@0.1", "t1_rover-tripod@1"]
     for gain in (1.0, 0.1):
-        rec = read_recording(tmp_path / "benchmark" / f"t1_rover-tripod@{gain:g}.h5")
-        res = detect(rec, method="ours", online=True)
-        truth = dict(rec.ground_truth_contact)
-        want = evaluate(
-            truth,
-            {m: res.contact[m] for m in truth},
-            sample_rate_hz=rec.sample_rate_hz,
-            observable={m: rec.observable(m) for m in truth},
-        ).pooled.to_dict()
+        want = _scored_alone(
+            read_recording(tmp_path / "benchmark" / f"t1_rover-tripod@{gain:g}.h5")
+        )
         got = scores.pooled[f"{gain:g}"]
         for key in ("accuracy", "touchdowns_true", "touchdowns_matched", "touchdowns_false"):
             assert got[key] == want[key], key
@@ -155,8 +166,6 @@ def test_perturbed_runs_are_detected_and_scored_perturbed(
     perturbed recording (as the benchmark's robustness section does), drawn from the run's own
     seed."""
     from rimless.bench.robustness import PERTURBATIONS
-    from rimless.detect import detect
-    from rimless.evaluate import evaluate
     from rimless.io import read_recording
 
     monkeypatch.setattr(devloop, "suite_runs", _tiny_runs)
@@ -170,14 +179,7 @@ def test_perturbed_runs_are_detected_and_scored_perturbed(
         spec.current_gain,
         spec.seed,
     )
-    res = detect(rec, method="ours", online=True, params=spec.params(load_params(None)))
-    truth = dict(rec.ground_truth_contact)
-    want = evaluate(
-        truth,
-        {m: res.contact[m] for m in truth},
-        sample_rate_hz=rec.sample_rate_hz,
-        observable={m: rec.observable(m) for m in truth},
-    ).pooled.to_dict()
+    want = _scored_alone(rec, params=spec.params(load_params(None)))
     assert scores.pooled["own"]["n_samples"] == want["n_samples"]
     assert scores.pooled["own"]["accuracy"] == want["accuracy"]
     with pytest.raises(RimlessError, match="--perturb: must be one of"):
