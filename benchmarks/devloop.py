@@ -56,7 +56,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, Pooled
-from rimless.bench.robustness import PERTURBATIONS
+from rimless.bench.robustness import PERTURBATIONS, Perturbation
 from rimless.detect import detect
 from rimless.errors import RimlessError
 from rimless.io import read_recording, write_recording
@@ -185,17 +185,21 @@ def apply_settings(settings: Sequence[tuple[str, str, Any]]) -> None:
         setattr(mod, name, value)
 
 
+def _perturbation(name: str) -> Perturbation:
+    pert = next((p for p in PERTURBATIONS if p.name == name), None)
+    if pert is None:
+        raise RimlessError(
+            f"--perturb: must be one of {', '.join(PERTURBATION_NAMES)}, got {name!r}"
+        )
+    return pert
+
+
 def _recording(path: Path | str, spec: SimSpec, perturbation: str | None) -> Recording:
     # a cached run as detected and scored: as simulated, or perturbed from the run's own seed
     rec = read_recording(path)
     if perturbation is None:
         return rec
-    pert = next((p for p in PERTURBATIONS if p.name == perturbation), None)
-    if pert is None:
-        raise RimlessError(
-            f"--perturb: must be one of {', '.join(PERTURBATION_NAMES)}, got {perturbation!r}"
-        )
-    return pert.apply(rec, spec.current_gain, spec.seed)
+    return _perturbation(perturbation).apply(rec, spec.current_gain, spec.seed)
 
 
 def _detect(
@@ -231,6 +235,8 @@ def score_suite(
 ) -> Scores:
     """Detect and score every cached run of suite ``name`` (module docstring), each perturbed
     by the robustness perturbation named ``perturbation`` if one is given."""
+    if perturbation is not None:
+        _perturbation(perturbation)  # (an unknown name fails here, not in every worker)
     specs = suite_runs(name, probe_seed=probe_seed)
     missing = [run_key(s) for s in specs if not _path(cache, name, s).exists()]
     if missing:

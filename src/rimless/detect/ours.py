@@ -461,8 +461,10 @@ class OursCore:
         ]
         shortest = count - starts[-1]  # samples in the shortest stretch
         for fraction, start in zip(FLAT_AIR_ANGLES, starts, strict=True):
+            if start < _FLAT_MIN:  # (too little before it: no fit)
+                continue
             fit = self._flat_fit(ang[start:], vals[start:], sigma, structure, fraction)
-            if start < _FLAT_MIN or fit is None:
+            if fit is None:
                 continue
             level, se = fit
             if level > med + band:
