@@ -35,8 +35,10 @@ one, latency median / p95 in ms); ``--per-run FILE`` writes every run's own figu
 ``--against FILE`` prints the runs whose figures differ from such a file. ``--perturb NAME``
 detects and scores every run perturbed by one of the benchmark's robustness perturbations
 (:data:`rimless.bench.robustness.PERTURBATIONS`, e.g. ``offset-0.3A``), drawn from the run's
-own seed. Simulating the three
-suites takes about 20 s on 2 cores (``--jobs``), scoring one about 35 s.
+own seed. ``simulate --rate HZ`` simulates the motion controllers sampling at another rate than
+the simulator's 100 Hz (:meth:`rimless.sim.config.Integration.at_rate`), into a cache of its
+own: a cache holds one rate (``devloop.json`` in it). Simulating the three suites takes about
+20 s on 2 cores (``--jobs``), scoring one about 35 s.
 """
 
 from __future__ import annotations
@@ -64,7 +66,7 @@ from rimless.io.atomic import atomic_write, check_writable
 from rimless.params import load_params
 from rimless.recording import Recording
 from rimless.sim import SimSpec, suite
-from rimless.sim.config import Compliance, DriveTuning
+from rimless.sim.config import Compliance, DriveTuning, Integration
 
 SUITES = ("benchmark", "generalization", "probe")
 PERTURBATION_NAMES = tuple(p.name for p in PERTURBATIONS)
@@ -147,19 +149,56 @@ def _map(fn: Callable[[_T], _R], items: Sequence[_T], *, jobs: int) -> list[_R]:
         return list(pool.map(fn, items))
 
 
-def _simulate(job: tuple[SimSpec, str]) -> str:
-    spec, path = job
+DEFAULT_RATE_HZ = 100.0
+"""The simulator's controller rate, Hz (:class:`rimless.sim.config.Integration`)."""
+_CACHE_INFO = "devloop.json"  # (in the cache: the controller rate its runs were simulated at)
+
+
+def _simulate(job: tuple[SimSpec, str, float]) -> str:
+    spec, path, rate_hz = job
     if not Path(path).exists():
-        write_recording(path, spec.run(params=load_params()))
+        integration = None if rate_hz == DEFAULT_RATE_HZ else Integration.at_rate(rate_hz)
+        write_recording(path, spec.run(params=load_params(), integration=integration))
     return path
 
 
-def simulate_suites(names: Sequence[str], *, cache: Path, jobs: int, probe_seed: int) -> int:
-    """Simulate every run of the suites not yet in the cache; the number of runs."""
+def _claim_rate(cache: Path, rate_hz: float) -> None:
+    # one controller rate per cache: its runs are named by suite, run and gain only
+    info = cache / _CACHE_INFO
+    if info.exists():
+        held = float(json.loads(info.read_text())["rate_hz"])
+        if held != rate_hz:
+            raise RimlessError(
+                f"{cache}: holds runs simulated at {held:g} Hz, not {rate_hz:g} Hz; "
+                "give another --cache"
+            )
+        return
+    cache.mkdir(parents=True, exist_ok=True)
+    with atomic_write(info, force=False) as tmp:
+        tmp.write_text(json.dumps({"rate_hz": rate_hz}) + "\n")
+
+
+def simulate_suites(
+    names: Sequence[str],
+    *,
+    cache: Path,
+    jobs: int,
+    probe_seed: int,
+    rate_hz: float = DEFAULT_RATE_HZ,
+) -> int:
+    """Simulate every run of the suites not yet in the cache, with the motion controllers
+    sampling at ``rate_hz``; the number of runs. A cache holds runs of one rate only
+    (``devloop.json`` in it says which)."""
+    if rate_hz != DEFAULT_RATE_HZ:
+        Integration.at_rate(rate_hz)  # (a bad rate fails here, not in every worker)
+    _claim_rate(cache, rate_hz)
     todo = []
     for name in names:
         (cache / name).mkdir(parents=True, exist_ok=True)
-        todo += [(s, str(_path(cache, name, s))) for s in suite_runs(name, probe_seed=probe_seed)]
+        todo += [
+            (s, str(_path(cache, name, s)), rate_hz)
+            for s in suite_runs(name, probe_seed=probe_seed)
+        ]
     return len(_map(_simulate, todo, jobs=jobs))
 
 
@@ -294,6 +333,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     sim = sub.add_parser("simulate", help="simulate the suites' runs into the cache")
     sim.add_argument("suites", nargs="+", choices=SUITES)
+    sim.add_argument(
+        "--rate",
+        type=float,
+        default=DEFAULT_RATE_HZ,
+        metavar="HZ",
+        help="the motion controllers' sample rate, Hz (default 100); one rate per cache",
+    )
     score = sub.add_parser("score", help="detect and score one suite's cached runs")
     score.add_argument("suite", choices=SUITES)
     score.add_argument("--method", default="ours")
@@ -313,7 +359,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "simulate":
             n = simulate_suites(
-                args.suites, cache=args.cache, jobs=args.jobs, probe_seed=args.probe_seed
+                args.suites,
+                cache=args.cache,
+                jobs=args.jobs,
+                probe_seed=args.probe_seed,
+                rate_hz=args.rate,
             )
             print(f"{n} runs in {args.cache}")
             return 0

@@ -53,6 +53,21 @@ def test_benchmark_runs_at_both_gains(devloop: ModuleType) -> None:
         devloop.suite_runs("nope")
 
 
+def test_a_cache_holds_runs_of_one_controller_rate(devloop: ModuleType, tmp_path: Path) -> None:
+    cache = tmp_path / "cache"
+    devloop._claim_rate(cache, 100.0)
+    devloop._claim_rate(cache, 100.0)  # (the same rate again: fine)
+    with pytest.raises(RimlessError, match="100 Hz, not 200 Hz"):
+        devloop._claim_rate(cache, 200.0)
+    with pytest.raises(RimlessError, match="100 Hz, not 200 Hz"):
+        devloop.simulate_suites(["benchmark"], cache=cache, jobs=1, probe_seed=1, rate_hz=200.0)
+    with pytest.raises(RimlessError, match="sample_rate_hz"):
+        devloop.simulate_suites(
+            ["benchmark"], cache=tmp_path / "other", jobs=1, probe_seed=1, rate_hz=0.0
+        )
+    assert not (tmp_path / "other").exists()
+
+
 def test_settings_are_literals_applied_to_existing_constants(
     devloop: ModuleType, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -28,6 +28,20 @@ def test_simulate_writes_a_deterministic_recording(
     assert main([*args, "-o", str(a), "--force"]) == 0
 
 
+def test_simulate_at_another_controller_rate(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "fast.h5"
+    assert (
+        main(["simulate", "wheel-free-spin", "--duration", "0.5", "--rate", "200", "-o", str(out)])
+        == 0
+    )
+    assert read_recording(out).sample_rate_hz == pytest.approx(200.0)
+    assert main(["simulate", "wheel-free-spin", "--rate", "0", "-o", str(tmp_path / "x.h5")]) == 2
+    assert "sample_rate_hz" in capsys.readouterr().err
+    assert not (tmp_path / "x.h5").exists()
+
+
 def test_simulate_usage_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = str(tmp_path / "x.h5")
     assert main(["simulate", "-o", out]) == 2

@@ -77,6 +77,16 @@ def test_spec_tuning_reaches_the_simulation_and_serialises() -> None:
     assert data["tuning"]["velocity_bandwidth_hz"] == spec.tuning.velocity_bandwidth_hz
 
 
+def test_spec_runs_at_another_controller_rate() -> None:
+    from rimless.sim import Integration
+
+    spec = SimSpec(name="x", case="wheel-flat", duration_s=0.5, seed=3)
+    fast = spec.run(integration=Integration.at_rate(200.0))
+    assert fast.sample_rate_hz == pytest.approx(200.0)
+    assert len(fast) == 2 * len(spec.run())
+    assert fast.attrs["suite_run"] == "x"
+
+
 def test_spec_runs_and_file_round_trip(tmp_path: Path) -> None:
     spec = SimSpec(name="x", case="wheel-fixed-height", duration_s=1.5, seed=3, spoke_count=5)
     rec = spec.run()

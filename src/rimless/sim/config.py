@@ -7,6 +7,7 @@ these values.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from rimless.errors import ParameterError
@@ -160,6 +161,20 @@ class Integration:
             raise ParameterError(
                 "Integration.control_period_s: must be a whole multiple of timestep_s"
             )
+
+    @classmethod
+    def at_rate(cls, sample_rate_hz: float, *, max_timestep_s: float = 0.002) -> Integration:
+        """The controller sampling at ``sample_rate_hz`` (Hz, > 0), the physics at the longest
+        timestep of at most ``max_timestep_s`` (s) that divides its period: 100 Hz and 50 Hz
+        keep the 2 ms step, 200 Hz takes three steps of 5/3 ms per sample."""
+        if not sample_rate_hz > 0.0 or not math.isfinite(sample_rate_hz):
+            raise ParameterError(
+                f"Integration.at_rate: sample_rate_hz must be > 0, got {sample_rate_hz}"
+            )
+        _check_positive("Integration.at_rate", max_timestep_s=max_timestep_s)
+        period = 1.0 / sample_rate_hz
+        substeps = max(math.ceil(period / max_timestep_s - 1e-9), 1)
+        return cls(timestep_s=period / substeps, control_period_s=period)
 
     @property
     def substeps(self) -> int:

@@ -15,7 +15,7 @@ import numpy as np
 from rimless.errors import OutputExistsError, ParameterError
 from rimless.params import Params, load_params
 from rimless.recording import Recording
-from rimless.sim.config import Compliance, DriveTuning
+from rimless.sim.config import Compliance, DriveTuning, Integration
 from rimless.sim.simulate import simulate
 
 __all__ = ["SUITES", "SimSpec", "run_suite", "suite"]
@@ -65,8 +65,11 @@ class SimSpec:
             p, geometry=geometry, source=f"{p.source} (n={self.spoke_count})"
         )
 
-    def run(self, *, params: Params | None = None) -> Recording:
-        """Simulate it."""
+    def run(
+        self, *, params: Params | None = None, integration: Integration | None = None
+    ) -> Recording:
+        """Simulate it (``integration``: the time stepping, e.g. another controller rate,
+        :meth:`Integration.at_rate`; None for the simulator's 100 Hz)."""
         rec = simulate(
             self.case,
             gait=self.gait,
@@ -79,6 +82,7 @@ class SimSpec:
             load_scale=self.load_scale,
             tuning=self.tuning,
             compliance=self.compliance,
+            integration=integration,
         )
         attrs = dict(rec.attrs)
         attrs["suite_run"] = self.name
@@ -211,9 +215,15 @@ def suite(name: str) -> list[SimSpec]:
 
 
 def run_suite(
-    name: str, out_dir: str | os.PathLike[str], *, force: bool = False, params: Params | None = None
+    name: str,
+    out_dir: str | os.PathLike[str],
+    *,
+    force: bool = False,
+    params: Params | None = None,
+    integration: Integration | None = None,
 ) -> list[Path]:
-    """Simulate a suite into ``out_dir`` (one ``<spec.name>.h5`` each, plus ``manifest.json``).
+    """Simulate a suite into ``out_dir`` (one ``<spec.name>.h5`` each, plus ``manifest.json``),
+    each run with ``integration`` (:meth:`SimSpec.run`).
 
     Raises:
         OutputExistsError: a file exists and ``force`` is False (checked before simulating).
@@ -230,7 +240,7 @@ def run_suite(
                 raise OutputExistsError(f"{path}: exists (use force to overwrite)")
     out.mkdir(parents=True, exist_ok=True)
     for spec, path in zip(specs, paths, strict=True):
-        write_recording(path, spec.run(params=params), force=force)
+        write_recording(path, spec.run(params=params, integration=integration), force=force)
     with atomic_write(manifest, force=force) as tmp:
         tmp.write_text(
             json.dumps(

@@ -76,6 +76,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="reported current scale (default 1)",
     )
     parser.add_argument(
+        "--rate",
+        type=float,
+        default=None,
+        metavar="HZ",
+        help="the motion controllers' sample rate, Hz (default 100, the thesis's)",
+    )
+    parser.add_argument(
         "--params", metavar="FILE", default=None, help="parameter file (TOML); default SCOUT"
     )
     parser.add_argument(
@@ -96,13 +103,20 @@ def run(args: argparse.Namespace) -> int:
     from rimless.params import load_params
 
     params = load_params(args.params) if args.params else None
+    integration = None
+    if args.rate is not None:
+        from rimless.sim.config import Integration
+
+        integration = Integration.at_rate(args.rate)
     if args.suite is not None:
         if args.case is not None:
             raise RimlessError("give a CASE or --suite, not both")
         from rimless.sim import run_suite
 
         start = time.perf_counter()
-        paths = run_suite(args.suite, args.output, force=args.force, params=params)
+        paths = run_suite(
+            args.suite, args.output, force=args.force, params=params, integration=integration
+        )
         print(
             f"wrote {len(paths)} recordings to {args.output} ({time.perf_counter() - start:.1f} s)"
         )
@@ -124,6 +138,7 @@ def run(args: argparse.Namespace) -> int:
         "seed": args.seed,
         "current_gain": args.current_gain,
         "params": params,
+        "integration": integration,
     }
     start = time.perf_counter()
     if args.video:
