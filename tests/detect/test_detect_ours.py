@@ -59,6 +59,18 @@ def test_ours_warm_up_windows_are_durations_not_sample_counts() -> None:
             assert published.mean() >= 0.95, (seed, m, published.mean())
 
 
+def test_ours_machine_spans_are_durations_not_sample_counts() -> None:
+    """The state machine's averaging cap and its run below the band (``MAX_MEAN_S``,
+    ``NEGATIVE_S``) are times: 4 and 3 samples at 100 Hz, as the counts they replaced, and as
+    long at other rates (each the samples in a row spanning it, at least 2)."""
+    params = load_params(None)
+    spans = {}
+    for rate_hz in (25.0, 50.0, 100.0, 200.0):
+        core = OursCore(params, ["01", "02"], delta_s=1.0 / rate_hz)
+        spans[rate_hz] = (len(core.buf[0]), core._neg_samples)
+    assert spans == {25.0: (2, 2), 50.0: (3, 2), 100.0: (4, 3), 200.0: (7, 5)}
+
+
 def test_ours_tells_who_carries_the_load_while_a_wheel_is_at_its_lowest() -> None:
     """A tripod's other group carries the rover while a wheel is in the air (its lowest), so
     the wheel's flat bottom may be the air below zero; a synchronous gait's wheels all reach

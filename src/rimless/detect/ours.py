@@ -17,9 +17,10 @@ rotor angle, ``gear_ratio x`` the encoder angle, and removed while the fit is si
 The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
 
 - zones: ``y > th`` above, ``y < -th`` below, else the band;
-- free -> contact when ``y`` is above (touchdown), or below for ``NEGATIVE_SAMPLES`` samples in
-  a row while the wheel turns (a load that drives the wheel, e.g. downhill or at start-up; at a
-  standstill a free wheel's current falls from the air level to the sensor's offset);
+- free -> contact when ``y`` is above (touchdown), or below for ``NEGATIVE_S`` (the samples in
+  a row spanning it: 3 at 100 Hz) while the wheel turns (a load that drives the wheel, e.g.
+  downhill or at start-up; at a standstill a free wheel's current falls from the air level to
+  the sensor's offset);
 - contact -> free, only while the wheel turns (a standing wheel's holding current settles
   into the band as the speed loop's integrator unwinds), when ``y`` enters the band from below
   and stays in it for ``LIFTOFF_CONFIRM_S`` (liftoff; a spoke transfer passes through the band
@@ -36,9 +37,9 @@ The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
   (median of ``|dI|`` times 1.4826/sqrt 2, a robust standard deviation, tracked online by a
   multiplicative quantile tracker started at the first nonzero ``|dI|``) and
   ``A`` the contact amplitude (a running ``AMPLITUDE_QUANTILE`` quantile of ``|y|`` in
-  contact); ``y`` is the mean of the last ``L`` samples, ``L`` the smallest of 1..``MAX_MEAN``
-  that brings ``K_SIGMA sigma / sqrt(L)`` within ``BAND_FRACTION A`` (only noisy recordings
-  pay latency);
+  contact); ``y`` is the mean of the last ``L`` samples, ``L`` the smallest, from 1 up to
+  the samples spanning ``MAX_MEAN_S`` (4 at 100 Hz), that brings ``K_SIGMA sigma / sqrt(L)``
+  within ``BAND_FRACTION A`` (only noisy recordings pay latency);
 - the air level ``b`` starts as the median current over the first spoke period turned (a
   symmetric contact curve and an air phase both have their median at ``b``) and then follows
   the current in the air, with a memory of ``BASELINE_SPOKES`` spoke periods turned.
@@ -91,7 +92,7 @@ every wheel, and the load does not enter it.
 
 Start-up: until the wheel has turned one spoke period with the drive enabled, ``b`` is not
 known; the published decision starts at contact (a rover at power-up stands on its wheels) and
-follows provisional evidence: the mean of the last ``NEGATIVE_SAMPLES`` currents out of a band
+follows provisional evidence: the mean of the currents over the last ``NEGATIVE_S`` out of a band
 around the median current so far is contact; inside it for longer than the angle the contact
 curve needs to cross it, back into it from below after a stretch below at least that long (a
 liftoff from the stance's negative end; an inertia dip at low speed turns too little), or with
@@ -162,8 +163,8 @@ __all__ = [
     "LAYER_WARM_UP",
     "LIFTOFF_CONFIRM_S",
     "LOAD_MEMORY_SPOKES",
-    "MAX_MEAN",
-    "NEGATIVE_SAMPLES",
+    "MAX_MEAN_S",
+    "NEGATIVE_S",
     "PRIOR_AIR_MARGIN",
     "QUIET_FORGET",
     "QUIET_PEAK_BANDS",
@@ -181,12 +182,16 @@ BAND_FRACTION = 0.25
 """Band half-width as a fraction of the contact amplitude."""
 AMPLITUDE_QUANTILE = 0.9
 """The contact amplitude A is this quantile of |y| in contact."""
-MAX_MEAN = 4
-"""At most this many samples are averaged (noisy recordings)."""
+MAX_MEAN_S = 0.03
+"""The residual is averaged over at most the samples spanning this long, s (noisy recordings; 4
+at 100 Hz). A time, as :data:`NEGATIVE_S`, so that another sample rate averages over as long
+(until 2026-12-24 both were counts, 4 and 3 samples: the same at 100 Hz; at 50 Hz and 200 Hz
+docs/detection-log.md, 2026-12-24, 22:25-23:15 UTC)."""
 CROSSING_MARGIN = 3.0
 """A band entered from above is left to air after this many expected crossing angles."""
-NEGATIVE_SAMPLES = 3
-"""Samples in a row below the band that mean contact when coming from the air."""
+NEGATIVE_S = 0.02
+"""Below the band for the samples in a row spanning this long means contact when coming from
+the air, s (3 samples at 100 Hz, at least 2)."""
 BASELINE_SPOKES = 1.0
 """Memory of the air level, spoke periods turned."""
 CONSENSUS_WHEELS = 3
@@ -351,7 +356,9 @@ class OursCore:
         # the warm-up's windows in samples at this rate
         self._warm_max = max(round(_WARM_MAX_S / self.dt), 4 * _FLAT_MIN)
         self._flat_history = max(round(_FLAT_HISTORY_S / self.dt), 2 * _FLAT_MIN)
-        self._provisional_rows = max(round(_PROVISIONAL_S / self.dt), NEGATIVE_SAMPLES)
+        self._max_mean = self._run_samples(MAX_MEAN_S)
+        self._neg_samples = self._run_samples(NEGATIVE_S)
+        self._provisional_rows = max(round(_PROVISIONAL_S / self.dt), self._neg_samples)
         self.b = [0.0] * m
         self.q_d = [0.0] * m  # median |dI|
         self.q_count = [0.0] * m
@@ -372,7 +379,7 @@ class OursCore:
         self._lift_samples = self._run_samples(LIFTOFF_CONFIRM_S)
         self._stance_samples = self._run_samples(STANCE_CONFIRM_S)
         self.above_run = [0] * m  # samples in a row turning, the residual above STANCE_BANDS bands
-        self.buf = [[0.0] * MAX_MEAN for _ in range(m)]  # newest first
+        self.buf = [[0.0] * self._max_mean for _ in range(m)]  # newest first
         self.pos_prev = [0.0] * m
         self.cur_prev = [0.0] * m
         self.map = PhaseMap(m, n, crossing_margin=CROSSING_MARGIN)
@@ -569,7 +576,7 @@ class OursCore:
 
     def _provisional(self, sigma: np.ndarray, dphi: np.ndarray) -> None:
         # warm-up evidence, starting from contact (a rover at power-up stands on its wheels):
-        # the mean of the last NEGATIVE_SAMPLES currents out of a band around the median
+        # the mean of the currents over the last NEGATIVE_S out of a band around the median
         # current so far is contact; inside it for longer than the angle the contact curve
         # needs to cross it, back in it from below (a liftoff), or with no structure at all (a
         # free wheel), air
@@ -590,7 +597,7 @@ class OursCore:
         ref = np.median(sparse, axis=0)
         d = np.asarray(self.direction)
         spread = np.quantile(np.abs(sparse - ref), AMPLITUDE_QUANTILE, axis=0)
-        k = min(NEGATIVE_SAMPLES, rows.shape[0])
+        k = min(self._neg_samples, rows.shape[0])
         y = d * (rows[-k:].mean(axis=0) - ref)
         th = np.maximum(K_SIGMA * sigma / math.sqrt(k), BAND_FRACTION * spread)
         zone = np.where(y > th, 1.0, np.where(y < -th, -1.0, 0.0))
@@ -743,7 +750,7 @@ class OursCore:
                 buf.insert(0, d * (c - b))
                 # averaging length: the least L with K sigma / sqrt(L) <= BAND_FRACTION A
                 need = min((K_SIGMA * sg) / max(BAND_FRACTION * amp, 1e-300), 1e3)
-                ell = min(max(math.ceil(need * need), 1), MAX_MEAN)
+                ell = min(max(math.ceil(need * need), 1), self._max_mean)
                 s = buf[0]
                 for j in range(1, ell):
                     s += buf[j]
@@ -797,7 +804,7 @@ class OursCore:
                 turning = abs(v) >= _DIRECTION_DEADBAND_RAD_S
                 lift = z == 1 and in_band and turning and (lift_below or band_rad > timeout)
                 neg = self.neg_count[i] + 1.0 if zone < 0.0 and turning else 0.0
-                touch = z == 0 and (zone > 0.0 or neg >= NEGATIVE_SAMPLES)
+                touch = z == 0 and (zone > 0.0 or neg >= self._neg_samples)
                 z_new = 0 if lift else (1 if touch else z)
                 if warm[i]:
                     z_new = self.z_warm[i]
