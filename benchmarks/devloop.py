@@ -29,10 +29,13 @@ replaces a module constant in every worker before detecting (a literal, read by
     python benchmarks/devloop.py score benchmark --cache /tmp/rimless-dev --per-run base.json
     python benchmarks/devloop.py score benchmark --cache /tmp/rimless-dev \\
         --set rimless.detect.template.RAMP_HALF_FRACTION=0.5 --against base.json
+    python benchmarks/devloop.py layers benchmark --cache /tmp/rimless-dev
 
 ``score`` prints one line per gain (accuracy, F1, touchdown recall, false touchdowns per true
 one, latency median / p95 in ms); ``--per-run FILE`` writes every run's own figures as JSON and
-``--against FILE`` prints the runs whose figures differ from such a file. ``--perturb NAME``
+``--against FILE`` prints the runs whose figures differ from such a file. ``layers`` splits
+our detector's online errors by the layer that published each decision (machine, map,
+warm-up) and counts those in reversed motion (:func:`layer_errors`). ``--perturb NAME``
 detects and scores every run perturbed by one of the benchmark's robustness perturbations
 (:data:`rimless.bench.robustness.PERTURBATIONS`, e.g. ``offset-0.3A``), drawn from the run's
 own seed. ``simulate --rate HZ`` simulates the motion controllers sampling at another rate than
@@ -59,7 +62,7 @@ import numpy as np
 
 from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, Pooled
 from rimless.bench.robustness import PERTURBATIONS, Perturbation
-from rimless.detect import detect
+from rimless.detect import OursCore, detect, stream_input
 from rimless.errors import RimlessError
 from rimless.io import read_recording, write_recording
 from rimless.io.atomic import atomic_write, check_writable
@@ -241,6 +244,29 @@ def _recording(path: Path | str, spec: SimSpec, perturbation: str | None) -> Rec
     return _perturbation(perturbation).apply(rec, spec.current_gain, spec.seed)
 
 
+def _cached_runs(
+    name: str, *, cache: Path, probe_seed: int, perturbation: str | None
+) -> list[SimSpec]:
+    # suite `name`'s runs, every one of them in the cache (else: how to simulate them)
+    if perturbation is not None:
+        _perturbation(perturbation)  # (an unknown name fails here, not in every worker)
+    specs = suite_runs(name, probe_seed=probe_seed)
+    missing = [run_key(s) for s in specs if not _path(cache, name, s).exists()]
+    if missing:
+        raise RimlessError(
+            f"{cache / name}: {len(missing)} runs not simulated (first {missing[0]}); "
+            f"run: devloop.py simulate {name} --cache {cache}"
+        )
+    return specs
+
+
+def _gain_key(name: str, spec: SimSpec) -> str | None:
+    # the pool a run is scored in (None: not scored, a benchmark run that does not drive)
+    if name != "benchmark":
+        return "own"
+    return f"{spec.current_gain:g}" if spec.case in DRIVING_CASES else None
+
+
 def _detect(
     job: tuple[SimSpec, str, str, bool, tuple[tuple[str, str, Any], ...], str | None],
 ) -> tuple[str, dict[str, np.ndarray], dict[str, np.ndarray]]:
@@ -274,15 +300,7 @@ def score_suite(
 ) -> Scores:
     """Detect and score every cached run of suite ``name`` (module docstring), each perturbed
     by the robustness perturbation named ``perturbation`` if one is given."""
-    if perturbation is not None:
-        _perturbation(perturbation)  # (an unknown name fails here, not in every worker)
-    specs = suite_runs(name, probe_seed=probe_seed)
-    missing = [run_key(s) for s in specs if not _path(cache, name, s).exists()]
-    if missing:
-        raise RimlessError(
-            f"{cache / name}: {len(missing)} runs not simulated (first {missing[0]}); "
-            f"run: devloop.py simulate {name} --cache {cache}"
-        )
+    specs = _cached_runs(name, cache=cache, probe_seed=probe_seed, perturbation=perturbation)
     work = [
         (s, str(_path(cache, name, s)), method, online, tuple(settings), perturbation)
         for s in specs
@@ -291,15 +309,89 @@ def score_suite(
     pooled: dict[str, Pooled] = {}
     per_run: dict[str, dict[str, Any]] = {}
     for spec, (key, contact, probability) in zip(specs, decided, strict=True):
-        if name == "benchmark" and spec.case not in DRIVING_CASES:
+        gain_key = _gain_key(name, spec)
+        if gain_key is None:
             continue
         rec = _recording(_path(cache, name, spec), spec, perturbation)
-        gain_key = f"{spec.current_gain:g}" if name == "benchmark" else "own"
         pooled.setdefault(gain_key, Pooled()).add(spec.name, rec, contact, probability)
         one = Pooled()
         one.add(spec.name, rec, contact, probability)
         per_run[key] = one.metrics()
     return Scores({k: p.metrics() for k, p in pooled.items()}, per_run)
+
+
+LAYER_NAMES = ("machine", "map", "warm-up", "held")
+"""What published a decision of ours (:data:`rimless.detect.ours.LAYER_MACHINE` ... ``LAYER_HELD``,
+0 to 3), the rows of :func:`layer_errors`; its last row is the reversed motion."""
+REVERSED_MIN_SPEED_RAD_S = 0.05
+"""Reversed motion: turning against the direction of most of the wheel's scored samples
+faster than this, rad/s (ours' direction deadband)."""
+COUNT_COLUMNS = ("samples", "wrong", "contact in the air", "air in contact")
+"""The columns of :func:`layer_errors`."""
+
+
+def _layer_counts(job: tuple[SimSpec, str, tuple[tuple[str, str, Any], ...], str | None]) -> Any:
+    spec, path, settings, perturbation = job
+    apply_settings(settings)
+    rec = _recording(path, spec, perturbation)
+    # what detect(method="ours", online=True) runs, without a calibration
+    core = OursCore(spec.params(load_params()), rec.motor_ids, delta_s=1.0 / rec.sample_rate_hz)
+    contact = core.process(stream_input(rec)).contact
+    counts = np.zeros((len(LAYER_NAMES) + 1, len(COUNT_COLUMNS)), dtype=np.int64)
+    for i, m in enumerate(rec.motor_ids):
+        if m not in rec.ground_truth_contact:
+            continue
+        truth = np.asarray(rec.ground_truth_contact[m], dtype=bool)
+        scored = rec.observable(m)
+        got = contact[:, i].astype(bool)
+        vel = rec.motors[m].velocity_rad_s
+        usual = np.sign(np.median(vel[scored])) if scored.any() else 0.0
+        reversed_ = scored & (np.sign(vel) == -usual) & (np.abs(vel) > REVERSED_MIN_SPEED_RAD_S)
+        rows = [scored & (core.last_layers[:, i] == k) for k in range(len(LAYER_NAMES))]
+        for row, sel in enumerate([*rows, reversed_]):
+            counts[row] += [
+                sel.sum(),
+                (sel & (got != truth)).sum(),
+                (sel & got & ~truth).sum(),
+                (sel & ~got & truth).sum(),
+            ]
+    return counts
+
+
+def layer_errors(
+    name: str,
+    *,
+    cache: Path,
+    settings: Sequence[tuple[str, str, Any]] = (),
+    jobs: int = 2,
+    probe_seed: int = PROBE_SEED,
+    perturbation: str | None = None,
+) -> dict[str, Any]:
+    """Our detector online on every cached run of suite ``name``, its scored samples counted
+    per gain key (as :func:`score_suite` pools them) and publishing layer: an integer array,
+    a row per :data:`LAYER_NAMES` and a last one for the reversed motion
+    (:data:`REVERSED_MIN_SPEED_RAD_S`), a column per :data:`COUNT_COLUMNS`."""
+    specs = _cached_runs(name, cache=cache, probe_seed=probe_seed, perturbation=perturbation)
+    work = [(s, str(_path(cache, name, s)), tuple(settings), perturbation) for s in specs]
+    pooled: dict[str, Any] = {}
+    for spec, counts in zip(specs, _map(_layer_counts, work, jobs=jobs), strict=True):
+        gain_key = _gain_key(name, spec)
+        if gain_key is not None:
+            pooled[gain_key] = pooled.get(gain_key, 0) + counts
+    return pooled
+
+
+def layer_lines(label: str, counts: Any) -> list[str]:
+    """:func:`layer_errors`' counts of one gain key as text, per cent of the scored samples."""
+    total = int(counts[: len(LAYER_NAMES), 0].sum())
+    lines = [f"{label}: {total} scored samples; share, wrong (contact in the air / air in contact)"]
+    names = [*LAYER_NAMES, "reversed motion"]
+    for row_name, (n, wrong, early, missed) in zip(names, counts.tolist(), strict=True):
+        pct = [100.0 * v / max(total, 1) for v in (n, wrong, early, missed)]
+        lines.append(
+            f"  {row_name:16s} {pct[0]:5.1f} %  wrong {pct[1]:5.2f} % ({pct[2]:.2f} / {pct[3]:.2f})"
+        )
+    return lines
 
 
 def _line(label: str, m: dict[str, Any]) -> str:
@@ -351,7 +443,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     score.add_argument("--per-run", type=Path, help="write every run's figures (JSON)")
     score.add_argument("--against", type=Path, help="print the runs that differ from this file")
     score.add_argument("--force", action="store_true", help="overwrite the --per-run file")
-    for p in (sim, score):
+    layers = sub.add_parser(
+        "layers", help="our detector's errors per publishing layer and in reversed motion"
+    )
+    layers.add_argument("suite", choices=SUITES)
+    layers.add_argument("--set", dest="settings", action="append", default=[], metavar="M.NAME=V")
+    layers.add_argument("--perturb", choices=PERTURBATION_NAMES, help="a robustness perturbation")
+    for p in (sim, score, layers):
         p.add_argument("--cache", type=Path, required=True, help="directory of the recordings")
         p.add_argument("--jobs", type=int, default=2)
         p.add_argument("--probe-seed", type=int, default=PROBE_SEED)
@@ -367,10 +465,24 @@ def main(argv: Sequence[str] | None = None) -> int:
             )
             print(f"{n} runs in {args.cache}")
             return 0
-        if args.per_run is not None:
-            check_writable(args.per_run, force=args.force)  # (before the work, not after)
         settings = [parse_setting(s) for s in args.settings]
         apply_settings(settings)  # (fails here, not in a worker, on a constant that is not there)
+        perturbed = f" ({args.perturb})" if args.perturb else ""
+        if args.command == "layers":
+            pooled = layer_errors(
+                args.suite,
+                cache=args.cache,
+                settings=settings,
+                jobs=args.jobs,
+                probe_seed=args.probe_seed,
+                perturbation=args.perturb,
+            )
+            for gain_key, counts in sorted(pooled.items()):
+                label = f"{args.suite}{perturbed} ours/online gain {gain_key}"
+                print("\n".join(layer_lines(label, counts)))
+            return 0
+        if args.per_run is not None:
+            check_writable(args.per_run, force=args.force)  # (before the work, not after)
         scores = score_suite(
             args.suite,
             cache=args.cache,
@@ -382,7 +494,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             perturbation=args.perturb,
         )
         mode = "offline" if args.offline else "online"
-        perturbed = f" ({args.perturb})" if args.perturb else ""
         for gain_key, m in sorted(scores.pooled.items()):
             print(_line(f"{args.suite}{perturbed} {args.method}/{mode} gain {gain_key}", m))
         if args.against is not None:

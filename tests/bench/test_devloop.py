@@ -165,6 +165,36 @@ def test_scores_pool_the_driving_runs_per_gain_like_evaluate(
     assert "t1_rover-tripod@" in out
 
 
+def test_layer_errors_split_the_scored_samples_and_errors_of_the_scores(
+    devloop: ModuleType,
+    monkeypatch: pytest.MonkeyPatch,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """The errors per publishing layer add up to the pooled score's: the same samples (the
+    driving runs, per gain), the same online decisions."""
+    monkeypatch.setattr(devloop, "suite_runs", _tiny_runs)
+    assert devloop.main(["simulate", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
+    scores = devloop.score_suite("benchmark", cache=tmp_path, jobs=1)
+    counts = devloop.layer_errors("benchmark", cache=tmp_path, jobs=1)
+    assert sorted(counts) == sorted(scores.pooled) == ["0.1", "1"]
+    layers = len(devloop.LAYER_NAMES)
+    for gain_key, got in counts.items():
+        want = scores.pooled[gain_key]
+        samples, wrong, early, missed = (int(v) for v in got[:layers].sum(axis=0))
+        assert samples == want["n_samples"]
+        assert wrong == early + missed
+        assert wrong == round((1.0 - want["accuracy"]) * samples)
+        assert got[-1, 0] <= samples  # reversed motion: some of the scored samples
+        assert (got[:, 1] <= got[:, 0]).all()
+    assert devloop.main(["layers", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "benchmark ours/online gain 1:" in out
+    for name in (*devloop.LAYER_NAMES, "reversed motion"):
+        assert f"  {name} " in out
+    assert devloop.main(["layers", "probe", "--cache", str(tmp_path / "none")]) == 2
+
+
 def test_scoring_an_uncached_suite_says_how_to_simulate_it(
     devloop: ModuleType, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
