@@ -152,15 +152,15 @@ def _map(fn: Callable[[_T], _R], items: Sequence[_T], *, jobs: int) -> list[_R]:
         return list(pool.map(fn, items))
 
 
-DEFAULT_RATE_HZ = 100.0
-"""The simulator's controller rate, Hz (:class:`rimless.sim.config.Integration`)."""
+DEFAULT_RATE_HZ = 1.0 / Integration().control_period_s
+"""The simulator's controller rate, Hz (:class:`rimless.sim.config.Integration`: 100)."""
 _CACHE_INFO = "devloop.json"  # (in the cache: the controller rate its runs were simulated at)
 
 
 def _simulate(job: tuple[SimSpec, str, float]) -> str:
     spec, path, rate_hz = job
     if not Path(path).exists():
-        integration = None if rate_hz == DEFAULT_RATE_HZ else Integration.at_rate(rate_hz)
+        integration = Integration.at_rate(rate_hz)  # (at 100 Hz the simulator's default)
         write_recording(path, spec.run(params=load_params(), integration=integration))
     return path
 
@@ -192,8 +192,7 @@ def simulate_suites(
     """Simulate every run of the suites not yet in the cache, with the motion controllers
     sampling at ``rate_hz``; the number of runs. A cache holds runs of one rate only
     (``devloop.json`` in it says which)."""
-    if rate_hz != DEFAULT_RATE_HZ:
-        Integration.at_rate(rate_hz)  # (a bad rate fails here, not in every worker)
+    Integration.at_rate(rate_hz)  # (a bad rate fails here, not in every worker)
     _claim_rate(cache, rate_hz)
     todo = []
     for name in names:
