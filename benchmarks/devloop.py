@@ -62,7 +62,9 @@ import numpy as np
 
 from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, Pooled
 from rimless.bench.robustness import PERTURBATIONS, Perturbation
-from rimless.detect import OursCore, detect, stream_input
+from rimless.detect import detect
+from rimless.detect.ours import LAYER_HELD
+from rimless.detect.ours import LAYER_NAMES as OURS_LAYER_NAMES
 from rimless.errors import RimlessError
 from rimless.io import read_recording, write_recording
 from rimless.io.atomic import atomic_write, check_writable
@@ -319,9 +321,9 @@ def score_suite(
     return Scores({k: p.metrics() for k, p in pooled.items()}, per_run)
 
 
-LAYER_NAMES = ("machine", "map", "warm-up", "held")
-"""What published a decision of ours (:data:`rimless.detect.ours.LAYER_MACHINE` ... ``LAYER_HELD``,
-0 to 3), the rows of :func:`layer_errors`; its last row is the reversed motion."""
+LAYER_NAMES = OURS_LAYER_NAMES[: LAYER_HELD + 1]
+"""What published a decision of ours online (:data:`rimless.detect.ours.LAYER_NAMES`), the rows
+of :func:`layer_errors`; its last row is the reversed motion."""
 REVERSED_MIN_SPEED_RAD_S = 0.05
 """Reversed motion: turning against the direction of most of the wheel's scored samples
 faster than this, rad/s (ours' direction deadband)."""
@@ -333,20 +335,20 @@ def _layer_counts(job: tuple[SimSpec, str, tuple[tuple[str, str, Any], ...], str
     spec, path, settings, perturbation = job
     apply_settings(settings)
     rec = _recording(path, spec, perturbation)
-    # what detect(method="ours", online=True) runs, without a calibration
-    core = OursCore(spec.params(load_params()), rec.motor_ids, delta_s=1.0 / rec.sample_rate_hz)
-    contact = core.process(stream_input(rec)).contact
+    res = detect(rec, method="ours", online=True, params=spec.params(load_params()))
     counts = np.zeros((len(LAYER_NAMES) + 1, len(COUNT_COLUMNS)), dtype=np.int64)
-    for i, m in enumerate(rec.motor_ids):
+    for m in rec.motor_ids:
         if m not in rec.ground_truth_contact:
             continue
         truth = np.asarray(rec.ground_truth_contact[m], dtype=bool)
         scored = rec.observable(m)
-        got = contact[:, i].astype(bool)
+        got = np.asarray(res.contact[m], dtype=bool)
+        layer = res.traces[m].layer
+        assert layer is not None  # (ours)
         vel = rec.motors[m].velocity_rad_s
         usual = np.sign(np.median(vel[scored])) if scored.any() else 0.0
         reversed_ = scored & (np.sign(vel) == -usual) & (np.abs(vel) > REVERSED_MIN_SPEED_RAD_S)
-        rows = [scored & (core.last_layers[:, i] == k) for k in range(len(LAYER_NAMES))]
+        rows = [scored & (layer == k) for k in range(len(LAYER_NAMES))]
         for row, sel in enumerate([*rows, reversed_]):
             counts[row] += [
                 sel.sum(),

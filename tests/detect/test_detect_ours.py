@@ -352,3 +352,40 @@ def test_ours_offline_decides_again_only_what_the_map_did_not_publish() -> None:
         assert _accuracy(rec, detect(rec, online=False)) >= (
             _accuracy(rec, detect(rec, online=True)) + 0.02
         )
+
+
+def test_ours_result_names_the_layer_that_published_each_decision() -> None:
+    """``DetectionTraces.layer``: online, the streaming core's own record of what published each
+    row; offline, the gait-phase map where the rewound core's map decided a row again and the
+    edge refinement where it moved one; None for the thesis detectors."""
+    from rimless.detect import decide_again, detect, stream_input
+    from rimless.detect.ours import LAYER_EDGES, LAYER_HELD, LAYER_MAP, LAYER_NAMES
+    from rimless.sim import simulate
+
+    params = load_params(None)
+    rec = simulate("rover-tripod", speed_rad_s=0.5, duration_s=10.0, seed=1)
+    block = stream_input(rec)
+    core = OursCore(params, rec.motor_ids, delta_s=1.0 / rec.sample_rate_hz)
+    online = core.process(block)
+    first = core.last_layers
+    core = OursCore(params, rec.motor_ids, delta_s=1.0 / rec.sample_rate_hz)
+    again = decide_again(core, block)
+    retaken = core.last_layers != first
+    assert retaken.any()
+    assert (core.last_layers[retaken] == LAYER_MAP).all()
+    on = detect(rec, online=True)
+    off = detect(rec, online=False)
+    assert LAYER_NAMES[LAYER_EDGES] == "edges"
+    for i, m in enumerate(rec.motor_ids):
+        layer = on.traces[m].layer
+        assert layer is not None
+        np.testing.assert_array_equal(layer, first[:, i])
+        np.testing.assert_array_equal(on.contact[m], online.contact[:, i])
+        assert layer.max() <= LAYER_HELD
+        layer = off.traces[m].layer
+        assert layer is not None
+        moved = off.contact[m] != again.contact[:, i]
+        np.testing.assert_array_equal(layer == LAYER_EDGES, moved)
+        np.testing.assert_array_equal(layer[~moved], core.last_layers[~moved, i])
+    assert any(np.any(t.layer == LAYER_EDGES) for t in off.traces.values())
+    assert all(t.layer is None for t in detect(rec, method="static").traces.values())

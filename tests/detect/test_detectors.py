@@ -89,9 +89,15 @@ def test_streaming_chunked_equals_whole(cuts: list[int], method: str) -> None:
     cuts = sorted(cuts)
     bounds = [0, *cuts, len(BLOCK)]
     if method == "ours":
-        whole = _ours().process(BLOCK)
         core = _ours()
-        parts = [core.process(BLOCK.rows(a, b)) for a, b in itertools.pairwise(bounds)]
+        whole = core.process(BLOCK)
+        whole_layers = core.last_layers
+        core = _ours()
+        parts, layers = [], []
+        for a, b in itertools.pairwise(bounds):
+            parts.append(core.process(BLOCK.rows(a, b)))
+            layers.append(core.last_layers)
+        np.testing.assert_array_equal(np.concatenate(layers), whole_layers)
     else:
         front, back = _thesis(method)
         whole = back.process(*front.stream(BLOCK))

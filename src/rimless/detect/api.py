@@ -267,7 +267,7 @@ def detect(
         return _result(method, online, delay, recording, out, tube)
     if not online:
         out = _offline(core, out)
-    return _result(method, online, delay, recording, out)
+    return _result(method, online, delay, recording, out, layers=ours.last_layers)
 
 
 def _result(
@@ -277,12 +277,16 @@ def _result(
     recording: Recording,
     out: StreamOutput,
     tube: tuple[np.ndarray, np.ndarray] | None = None,
+    *,
+    layers: np.ndarray | None = None,
 ) -> DetectionResult:
-    """The per-wheel result from ``(rows, motors)`` outputs (and the Static tube, if any)."""
+    """The per-wheel result from ``(rows, motors)`` outputs (and the Static tube, or ours'
+    publishing layers, if any)."""
     ids = recording.motor_ids
     cols = {k: _columns(getattr(out, k)) for k in _TRACE_FIELDS}
     lows = None if tube is None else _columns(tube[0])
     highs = None if tube is None else _columns(tube[1])
+    by_layer = None if layers is None else _columns(layers)
     traces = {
         mid: DetectionTraces(
             filtered_current_a=cols["filtered_current_a"][j],
@@ -290,6 +294,7 @@ def _result(
             contact_current_a=cols["contact_current_a"][j],
             static_lower_a=None if lows is None else lows[j],
             static_upper_a=None if highs is None else highs[j],
+            layer=None if by_layer is None else by_layer[j],
         )
         for j, mid in enumerate(ids)
     }

@@ -157,9 +157,11 @@ __all__ = [
     "FLAT_AIR_STRUCTURE",
     "FLAT_MEDIAN_SAMPLES",
     "K_SIGMA",
+    "LAYER_EDGES",
     "LAYER_HELD",
     "LAYER_MACHINE",
     "LAYER_MAP",
+    "LAYER_NAMES",
     "LAYER_WARM_UP",
     "LIFTOFF_CONFIRM_S",
     "LOAD_MEMORY_SPOKES",
@@ -296,9 +298,12 @@ with this test 0.999. At 0.5 they passed. The converse (another wheel well above
 the air even below zero) is no test: under -0.3 A x gain the air stretches the zero rule
 rejected showed 0.07 to 0.84 spreads, stances' flat negative ends 0.72 to 1.2
 (``docs/detection-log.md``, 2026-12-24, 20-22 UTC)."""
-LAYER_MACHINE, LAYER_MAP, LAYER_WARM_UP, LAYER_HELD = 0, 1, 2, 3
+LAYER_MACHINE, LAYER_MAP, LAYER_WARM_UP, LAYER_HELD, LAYER_EDGES = 0, 1, 2, 3, 4
 """What published each decision (:attr:`OursCore.last_layers`): the state machine, the gait-phase
-map, the warm-up, or nothing (a disabled drive: the last decision held)."""
+map, the warm-up, or nothing (a disabled drive: the last decision held); offline also the edge
+refinement (:func:`decide_offline`: a decision it moved)."""
+LAYER_NAMES = ("machine", "map", "warm-up", "held", "edges")
+"""The names of the ``LAYER_*`` codes, indexed by code."""
 _LAYER_NAMES = ("machine", "map", "warm-up")  # their keys in LAYER_ERROR
 LOAD_MEMORY_SPOKES = 2.0
 """Memory, spoke periods turned, of whether the other wheels carry the load while a wheel's
@@ -399,7 +404,8 @@ class OursCore:
         self._structure = [0.0] * m
         # the motor's ripple at its rotation frequency, removed before anything else
         self._ripple = RippleCanceller(m, gear_ratio=params.drive.gear_ratio)
-        # what published each row of the last process() call (LAYER_*), shape (rows, motors)
+        # what published each row of the last output, shape (rows, motors), LAYER_*: of the
+        # last process() call, or after decide_again / decide_offline of their whole recording
         self.last_layers = np.zeros((0, m), dtype=np.uint8)
         # whether the other wheels carry the load while a wheel is at its lowest (_load_share)
         self._load_alpha = min(self.dt / _LOAD_MEAN_S, 1.0)
@@ -1063,9 +1069,11 @@ def decide_again(core: OursCore, block: StreamInput) -> StreamOutput:
     where the online decision was not the map's but the rewound core's map (learnt over the
     whole recording, and tested against the current as online) is usable, its decision and
     probability replace it. Rows the map published online, wheels whose warm-up never ended and
-    the plot traces are the online ones. Benchmark suite, driving cases, gain 1 / 0.1 (the online
-    form 0.899 / 0.847): 0.903 / 0.852, false touchdowns 0.064 / 0.088 -> 0.064 / 0.085, no run
-    worse by more than 0.001 (development script, 2026-12-14).
+    the plot traces are the online ones; :attr:`OursCore.last_layers` is left with each row's
+    layer (``LAYER_MAP`` where the rewound map's decision was taken). Benchmark suite, driving
+    cases, gain 1 / 0.1 (the online form 0.899 / 0.847): 0.903 / 0.852, false touchdowns 0.064
+    / 0.088 -> 0.064 / 0.085, no run worse by more than 0.001 (development script,
+    2026-12-14).
     """
     out = core.process(block)
     first = core.last_layers
@@ -1080,6 +1088,7 @@ def decide_again(core: OursCore, block: StreamInput) -> StreamOutput:
         & (core.last_layers == LAYER_MAP)
         & ended[None, :]
     )
+    core.last_layers = np.where(take, np.uint8(LAYER_MAP), first)
     return StreamOutput(
         np.where(take, again.contact, out.contact),
         np.where(take, again.probability, out.probability),
@@ -1095,7 +1104,8 @@ def decide_offline(core: OursCore, block: StreamInput) -> StreamOutput:
     ``EDGE_WINDOW_S`` of an edge, where the current's noise allows).
 
     A moved sample's probability is mirrored to the side of its new decision (``p`` or
-    ``1 - p``, whichever agrees with it). The plot traces are :func:`decide_again`'s.
+    ``1 - p``, whichever agrees with it), and its layer in :attr:`OursCore.last_layers` is
+    ``LAYER_EDGES``. The plot traces are :func:`decide_again`'s.
     """
     out = decide_again(core, block)
     contact = out.contact.copy()
@@ -1111,6 +1121,7 @@ def decide_offline(core: OursCore, block: StreamInput) -> StreamOutput:
         )
         p = probability[:, i]
         moved = refined != contact[:, i]
+        core.last_layers[moved, i] = LAYER_EDGES
         probability[:, i] = np.where(
             moved, np.where(refined == 1, np.maximum(p, 1.0 - p), np.minimum(p, 1.0 - p)), p
         )

@@ -16,13 +16,19 @@ class DetectionTraces:
 
     Attributes:
         filtered_current_a: the current the detector compared (SG-filtered for the thesis
-            detectors; the momentum-observer residual plus baseline for "ours"), A.
+            detectors; for "ours" the direction-normalised residual ``sgn(w) (I - b)``,
+            averaged over as few samples as the noise needs, put back on the air level ``b``),
+            A.
         free_current_a: expected free-wheel current I_f (calibrated), A.
         contact_current_a: expected contact current I_c (calibrated), A.
         static_lower_a: Static-Detection only: the tube's lower bound b_l per sample (eq.
             4.2, thesis fig. 5.3), A; NaN where an online detector is not calibrated yet;
             None for the other detectors.
         static_upper_a: likewise the upper bound b_u, A.
+        layer: "ours" only (else None): what published each decision, a
+            ``rimless.detect.ours.LAYER_*`` code (names in ``LAYER_NAMES``): the state
+            machine, the gait-phase map, the warm-up, a disabled drive's held decision, or
+            (offline) the edge refinement that moved it.
     """
 
     filtered_current_a: FloatArray
@@ -30,6 +36,7 @@ class DetectionTraces:
     contact_current_a: FloatArray
     static_lower_a: FloatArray | None = None
     static_upper_a: FloatArray | None = None
+    layer: UInt8Array | None = None
 
 
 @dataclass(frozen=True, slots=True)
