@@ -147,3 +147,40 @@ def test_dask_local_cluster_matches_process_pool(
     a = np.loadtxt(local.csv_path, delimiter=",", skiprows=1, usecols=(9,), dtype=str)
     b = np.loadtxt(remote.csv_path, delimiter=",", skiprows=1, usecols=(9,), dtype=str)
     np.testing.assert_array_equal(a, b)
+
+
+def test_report_shades_ours_warm_up_in_its_contact_band() -> None:
+    """A wheel's figure shades the stretch where ours publishes its warm-up's prior (its
+    ``DetectionTraces.layer``), in ours' contact band only; the Static band has none."""
+    import re
+
+    from rimless.analyze import analyze_recording
+    from rimless.sim import simulate
+
+    rec = simulate("rover-tripod", speed_rad_s=1.0, duration_s=5.0, seed=1)
+    cfg = AnalyzeConfig(
+        detectors=(DetectorSpec("ours", online=True), DetectorSpec("static")), max_points=200
+    )
+    out = analyze_recording(rec, FileJob(0, "tripod.h5"), cfg)
+    assert out.ok
+    figures = [
+        json.loads(blob.replace("<\\/", "</"))
+        for blob in re.findall(
+            r'<script type="application/json" id="[^"]*">(.*?)</script>',
+            out.section_html,
+            flags=re.S,
+        )
+    ]
+    wheels = [
+        f for f in figures if f["layout"].get("title", {}).get("text", "").startswith("wheel")
+    ]
+    assert len(wheels) == len(rec.motor_ids)
+    for fig, m in zip(wheels, rec.motor_ids, strict=True):
+        shaded = [s for s in fig["layout"].get("shapes", []) if s.get("yref") == "y2"]
+        assert shaded  # the first spoke period turned is the warm-up
+        enabled = rec.motors[m].enabled
+        assert enabled is not None
+        # (from the drive's enable on: before it, the start state is held)
+        assert shaded[0]["x0"] == pytest.approx(rec.time_s[np.argmax(enabled)])
+        # ours' band is the second from the top (truth 3.0, ours 1.5, static 0)
+        assert all(s["y0"] < 1.5 + 0.5 < s["y1"] for s in shaded)

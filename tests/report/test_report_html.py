@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 from collections.abc import Callable
@@ -139,6 +140,20 @@ def test_wheel_figure_is_decimated_and_complete() -> None:
         assert len(trace.x) <= 1000
     # the unobservable start is shaded, in each of the three rows
     assert len(fig.layout.shapes) == 3
+
+
+def test_wheel_figure_shades_a_detectors_warm_up_in_its_band() -> None:
+    view = _wheel("04", n=3000)
+    learning = np.zeros(3000, dtype=bool)
+    learning[200:450] = True
+    learning[2000:2100] = True
+    first = dataclasses.replace(view.detectors[0], learning=learning)
+    fig = wheel_figure(dataclasses.replace(view, detectors=(first, *view.detectors[1:])))
+    shaded = [s for s in fig.layout.shapes if s.yref == "y2"]
+    # two runs, in the first detector's band (second of three: truth on top, 1.5 apart)
+    assert sorted((s.x0, s.x1) for s in shaded) == [(2.0, 4.49), (20.0, 20.99)]
+    assert all(s.y0 < 1.5 < s.y1 for s in shaded)
+    assert len(fig.layout.shapes) == 3 + 2
 
 
 def test_png_renders(tmp_path: Path) -> None:

@@ -115,6 +115,7 @@ def _observable(recording: Recording, wheel: str) -> np.ndarray:
 def analyze_recording(recording: Recording, job: FileJob, config: AnalyzeConfig) -> FileOutcome:
     """Analyse an in-memory recording (see :func:`analyze_file`); raises on a bad recording."""
     from rimless.detect import detect
+    from rimless.detect.ours import LAYER_WARM_UP
     from rimless.evaluate import evaluate
     from rimless.params import load_params
     from rimless.report import (
@@ -182,6 +183,7 @@ def analyze_recording(recording: Recording, job: FileJob, config: AnalyzeConfig)
                     free_current_a=None if tr is None else tr.free_current_a,
                     contact_current_a=None if tr is None else tr.contact_current_a,
                     filtered_current_a=None if tr is None else tr.filtered_current_a,
+                    learning=None if tr is None or tr.layer is None else tr.layer == LAYER_WARM_UP,
                 )
             )
         wheels.append(

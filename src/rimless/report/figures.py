@@ -108,7 +108,9 @@ def wheel_figure(view: WheelView, *, max_points: int = 2000) -> Any:
 
     Row 1: raw current (pink), filtered current, and each detector's expected I_f (dashed)
     and I_c (dotted); detectors after the first are hidden until clicked in the legend.
-    Row 2: the truth and each detector's contacts, one band each (thesis fig. 5.6, 5.7).
+    Row 2: the truth and each detector's contacts, one band each (thesis fig. 5.6, 5.7); where
+    a detector's decisions are a prior (``DetectorView.learning``: ours' warm-up), its band
+    is shaded in its colour.
     Row 3: each detector's error, one band each: up is a false contact, down a missed one
     (thesis fig. 5.8). Unobservable stretches (drive off) are shaded grey.
     """
@@ -171,6 +173,7 @@ def wheel_figure(view: WheelView, *, max_points: int = 2000) -> Any:
                 col=1,
             )
     # Contacts: one band of height 1 per line, 1.5 apart, truth on top.
+    learning_of = {d.label: d.learning for d in view.detectors}
     bands: list[tuple[str, ArrayLike, str]] = []
     if view.truth is not None:
         bands.append(("truth", view.truth, _TRUTH))
@@ -196,6 +199,21 @@ def wheel_figure(view: WheelView, *, max_points: int = 2000) -> Any:
         )
         tickvals.append(offset + 0.5)
         ticktext.append(label)
+        learning = learning_of.get(label)
+        if learning is not None and len(t):
+            for lo, hi in _runs(np.asarray(learning, dtype=bool))[:_MAX_SHADES]:
+                fig.add_shape(
+                    type="rect",
+                    x0=float(t[lo]),
+                    x1=float(t[hi]),
+                    y0=offset - 0.15,
+                    y1=offset + 1.15,
+                    fillcolor=colour,
+                    opacity=0.15,
+                    line_width=0,
+                    row=2,
+                    col=1,
+                )
     fig.update_yaxes(tickvals=tickvals, ticktext=ticktext, row=2, col=1, showgrid=False)
     if has_errors:
         err = [(d.label, d.error) for d in view.detectors if d.error is not None]

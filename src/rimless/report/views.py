@@ -35,6 +35,8 @@ class DetectorView:
         free_current_a: the detector's expected free-wheel current I_f, A, if it has one.
         contact_current_a: its expected contact current I_c, A, if it has one.
         filtered_current_a: the current it decided on (after its filter), A, if any.
+        learning: where its decisions are a prior, not yet a measurement (ours: its warm-up,
+            before it knows a wheel's air level), if it says.
     """
 
     label: str
@@ -43,6 +45,7 @@ class DetectorView:
     free_current_a: FloatArray | None = None
     contact_current_a: FloatArray | None = None
     filtered_current_a: FloatArray | None = None
+    learning: BoolArray | None = None
 
 
 @dataclass(frozen=True, slots=True)
