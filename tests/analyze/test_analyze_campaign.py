@@ -184,3 +184,19 @@ def test_report_shades_ours_warm_up_in_its_contact_band() -> None:
         assert shaded[0]["x0"] == pytest.approx(rec.time_s[np.argmax(enabled)])
         # ours' band is the second from the top (truth 3.0, ours 1.5, static 0)
         assert all(s["y0"] < 1.5 + 0.5 < s["y1"] for s in shaded)
+
+
+def test_report_notes_a_long_gap_in_the_time_stamps() -> None:
+    import dataclasses
+
+    from rimless.analyze import analyze_recording
+    from rimless.detect.synthetic import synthetic_recording
+
+    rec = synthetic_recording(gait="tripod", duration_s=3.0, seed=2)
+    cfg = AnalyzeConfig(detectors=(DetectorSpec("static"),), max_points=200)
+    plain = analyze_recording(rec, FileJob(0, "plain.h5"), cfg)
+    assert "time step(s) longer than" not in plain.section_html
+    time_s = rec.time_s.copy()
+    time_s[150:] += 0.4
+    gapped = analyze_recording(dataclasses.replace(rec, time_s=time_s), FileJob(1, "gap.h5"), cfg)
+    assert "1 time step(s) longer than 0.1 s (the longest 0.41 s" in gapped.section_html

@@ -71,3 +71,25 @@ def test_an_output_of_unknown_format_fails_before_reading_the_recording(
     assert "missing.h5" not in err
     assert "--format" not in err  # detect has no such option
     assert not (tmp_path / "out.txt").exists()
+
+
+def test_detect_warns_of_a_long_gap_in_the_time_stamps(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A recording whose stamps jump (a logger paused) is detected as it is, with a warning on
+    stderr that says where and how to split it; a regular one gets none."""
+    import dataclasses
+
+    rec = synthetic_recording(gait="tripod", duration_s=3.0, seed=2)
+    time_s = rec.time_s.copy()
+    time_s[150:] += 0.4
+    path = tmp_path / "gap.h5"
+    write_recording(path, dataclasses.replace(rec, time_s=time_s))
+    assert main(["detect", str(path), "-o", str(tmp_path / "out.h5")]) == 0
+    err = capsys.readouterr().err
+    assert f"{path}: warning: 1 time step(s) longer than 0.1 s" in err
+    assert "rimless convert --regularize" in err
+    regular = tmp_path / "regular.h5"
+    write_recording(regular, rec)
+    assert main(["detect", str(regular), "-o", str(tmp_path / "out2.h5")]) == 0
+    assert "warning" not in capsys.readouterr().err

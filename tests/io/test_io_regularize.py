@@ -7,7 +7,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from rimless.io import regularize, timing_report
+from rimless.io import long_gap_note, regularize, timing_report
 from rimless.recording import MotorTrace, Recording
 
 MakeRecording = Callable[..., Recording]
@@ -75,3 +75,18 @@ def test_long_gap_splits_and_never_interpolates_across() -> None:
 def test_bad_max_gap() -> None:
     with pytest.raises(ValueError, match="max_gap_s"):
         regularize(_rec(np.arange(5) / 100.0), max_gap_s=0.001)
+
+
+def test_long_gap_note_names_only_steps_over_the_limit() -> None:
+    """Jitter and a dropped sample or two get no note; a step over the limit (default 10
+    nominal periods) does, with its length and where it is."""
+    rng = np.random.default_rng(1)
+    t = np.arange(200) / 100.0 + rng.uniform(-0.002, 0.002, size=200)
+    t = np.delete(t, [50, 51])  # two dropped samples: a step of 0.03 s
+    assert long_gap_note(_rec(t)) is None
+    t[120:] += 0.5
+    note = long_gap_note(_rec(t))
+    assert note is not None
+    assert note.startswith("1 time step(s) longer than 0.1 s (the longest 0.51 s, after t = 1.2")
+    assert "rimless convert --regularize" in note
+    assert long_gap_note(_rec(t), max_gap_s=1.0) is None

@@ -117,6 +117,7 @@ def analyze_recording(recording: Recording, job: FileJob, config: AnalyzeConfig)
     from rimless.detect import detect
     from rimless.detect.ours import LAYER_WARM_UP
     from rimless.evaluate import evaluate
+    from rimless.io import long_gap_note
     from rimless.params import load_params
     from rimless.report import (
         DetectorView,
@@ -130,6 +131,9 @@ def analyze_recording(recording: Recording, job: FileJob, config: AnalyzeConfig)
     start = time.perf_counter()
     params = load_params(job.params_path)
     truth, truth_source, notes = _truth(recording, job)
+    gaps = long_gap_note(recording)
+    if gaps is not None:
+        notes.append(gaps)
     observable = {w: _observable(recording, w) for w in recording.motor_ids}
     results: dict[str, Any] = {}
     errors: list[str] = []

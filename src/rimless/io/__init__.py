@@ -30,7 +30,13 @@ from rimless.io.mapping import (
     mapping_from_dict,
     mapping_to_toml,
 )
-from rimless.io.regularize import TimingReport, regularize, slice_recording, timing_report
+from rimless.io.regularize import (
+    TimingReport,
+    long_gap_note,
+    regularize,
+    slice_recording,
+    timing_report,
+)
 
 __all__ = [
     "FORMATS",
@@ -49,6 +55,7 @@ __all__ = [
     "detect_format",
     "iter_chunks",
     "load_mapping",
+    "long_gap_note",
     "mapping_from_dict",
     "mapping_to_toml",
     "propose_mapping",

@@ -28,6 +28,7 @@ from rimless.recording import MotorTrace, Recording
 __all__ = [
     "DEFAULT_MAX_GAP_PERIODS",
     "TimingReport",
+    "long_gap_note",
     "regularize",
     "slice_recording",
     "timing_report",
@@ -77,6 +78,28 @@ def timing_report(recording: Recording) -> TimingReport:
         n_gaps=int(np.count_nonzero(gaps)),
         longest_gap_s=float(steps.max()) if steps.size else 0.0,
         regular=_on_grid(t, dt),
+    )
+
+
+def long_gap_note(recording: Recording, *, max_gap_s: float | None = None) -> str | None:
+    """What a detector run on the recording as it is should say of its long gaps, or None.
+
+    A detector takes each recorded sample as the next on the nominal grid; a jittered stamp or
+    a dropped sample or two (a real controller's, and the simulator's) change little, but over
+    a step longer than ``max_gap_s`` (default :data:`DEFAULT_MAX_GAP_PERIODS` periods) the
+    wheel's motion and the detector's windows are cut. :func:`regularize` splits there.
+    """
+    dt = 1.0 / recording.sample_rate_hz
+    limit = DEFAULT_MAX_GAP_PERIODS * dt if max_gap_s is None else max_gap_s
+    steps = np.diff(recording.time_s)
+    long = np.flatnonzero(steps > limit)
+    if not long.size:
+        return None
+    k = int(long[np.argmax(steps[long])])
+    return (
+        f"{long.size} time step(s) longer than {limit:g} s (the longest {steps[k]:.3g} s, after "
+        f"t = {recording.time_s[k]:.3f} s), detected across as one sample each; "
+        "`rimless convert --regularize` splits the recording there"
     )
 
 

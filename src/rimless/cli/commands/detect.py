@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from rimless.errors import RimlessError
@@ -48,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     from rimless.params import load_params
 
     try:
-        from rimless.io import detect_format, read_recording, write_contacts
+        from rimless.io import detect_format, long_gap_note, read_recording, write_contacts
     except ImportError as exc:  # pragma: no cover - io is part of the package
         raise RimlessError(f"rimless.io is not available: {exc}") from None
     out = Path(args.output)
@@ -58,6 +59,9 @@ def run(args: argparse.Namespace) -> int:
     params = load_params(args.params)
     calibration = load_calibration(args.calibration) if args.calibration else None
     recording = read_recording(args.recording)
+    note = long_gap_note(recording)
+    if note is not None:
+        print(f"{recording.source}: warning: {note}", file=sys.stderr)
     result = detect(
         recording,
         method=args.method,
