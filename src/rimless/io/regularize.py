@@ -89,8 +89,7 @@ def long_gap_note(recording: Recording, *, max_gap_s: float | None = None) -> st
     a step longer than ``max_gap_s`` (default :data:`DEFAULT_MAX_GAP_PERIODS` periods) the
     wheel's motion and the detector's windows are cut. :func:`regularize` splits there.
     """
-    dt = 1.0 / recording.sample_rate_hz
-    limit = DEFAULT_MAX_GAP_PERIODS * dt if max_gap_s is None else max_gap_s
+    limit = _max_gap_s(recording, max_gap_s)
     steps = np.diff(recording.time_s)
     long = np.flatnonzero(steps > limit)
     if not long.size:
@@ -101,6 +100,15 @@ def long_gap_note(recording: Recording, *, max_gap_s: float | None = None) -> st
         f"t = {recording.time_s[k]:.3f} s), detected across as one sample each; "
         "`rimless convert --regularize` splits the recording there"
     )
+
+
+def _max_gap_s(recording: Recording, max_gap_s: float | None) -> float:
+    # the longest step that is not a long gap: given, or DEFAULT_MAX_GAP_PERIODS periods
+    dt = 1.0 / recording.sample_rate_hz
+    gap = DEFAULT_MAX_GAP_PERIODS * dt if max_gap_s is None else float(max_gap_s)
+    if not gap >= dt:
+        raise ValueError(f"max_gap_s must be at least one sample period ({dt} s), got {gap}")
+    return gap
 
 
 def _on_grid(t: FloatArray, dt: float) -> bool:
@@ -194,9 +202,7 @@ def regularize(recording: Recording, *, max_gap_s: float | None = None) -> list[
         when the recording is split.
     """
     dt = 1.0 / recording.sample_rate_hz
-    gap = DEFAULT_MAX_GAP_PERIODS * dt if max_gap_s is None else float(max_gap_s)
-    if not gap >= dt:
-        raise ValueError(f"max_gap_s must be at least one sample period ({dt} s), got {gap}")
+    gap = _max_gap_s(recording, max_gap_s)
     n = len(recording)
     if n == 0:
         return [recording]

@@ -173,14 +173,14 @@ def wheel_figure(view: WheelView, *, max_points: int = 2000) -> Any:
                 col=1,
             )
     # Contacts: one band of height 1 per line, 1.5 apart, truth on top.
-    learning_of = {d.label: d.learning for d in view.detectors}
-    bands: list[tuple[str, ArrayLike, str]] = []
+    bands: list[tuple[str, ArrayLike, str, BoolArray | None]] = []
     if view.truth is not None:
-        bands.append(("truth", view.truth, _TRUTH))
+        bands.append(("truth", view.truth, _TRUTH, None))
     for k, det in enumerate(view.detectors):
-        bands.append((det.label, det.contact, DETECTOR_COLOURS[k % len(DETECTOR_COLOURS)]))
+        colour = DETECTOR_COLOURS[k % len(DETECTOR_COLOURS)]
+        bands.append((det.label, det.contact, colour, det.learning))
     tickvals, ticktext = [], []
-    for j, (label, values, colour) in enumerate(bands):
+    for j, (label, values, colour, learning) in enumerate(bands):
         offset = 1.5 * (len(bands) - 1 - j)
         fig.add_trace(
             _line(
@@ -199,7 +199,6 @@ def wheel_figure(view: WheelView, *, max_points: int = 2000) -> Any:
         )
         tickvals.append(offset + 0.5)
         ticktext.append(label)
-        learning = learning_of.get(label)
         if learning is not None and len(t):
             for lo, hi in _runs(np.asarray(learning, dtype=bool))[:_MAX_SHADES]:
                 fig.add_shape(
