@@ -93,3 +93,19 @@ def test_detect_warns_of_a_long_gap_in_the_time_stamps(
     write_recording(regular, rec)
     assert main(["detect", str(regular), "-o", str(tmp_path / "out2.h5")]) == 0
     assert "warning" not in capsys.readouterr().err
+
+
+def test_detect_prints_which_layer_of_ours_published(
+    rec_path: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """For ours, each wheel's line says what share of its decisions the warm-up (a prior), the
+    gait-phase map and the state machine published; the thesis detectors have no such columns."""
+    assert main(["detect", str(rec_path), "--online", "-o", str(tmp_path / "a.h5")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].split()[:5] == ["wheel", "contact", "warm-up", "map", "machine"]
+    for line in lines[2:8]:
+        warm, by_map, machine = (float(v) for v in line.split()[2:5])
+        assert warm > 0.0  # every wheel starts with its warm-up
+        assert warm + by_map + machine == pytest.approx(1.0, abs=2e-3)
+    assert main(["detect", str(rec_path), "--method", "static", "-o", str(tmp_path / "b.h5")]) == 0
+    assert "warm-up" not in capsys.readouterr().out

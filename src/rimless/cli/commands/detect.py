@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rimless.errors import RimlessError
+
+if TYPE_CHECKING:
+    from rimless._typing import UInt8Array
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
 
@@ -96,12 +100,20 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"{recording.source}: method {result.method} ({mode}, delay {result.delay_samples} samples)"
     )
+    # ours: the share of each wheel's decisions its warm-up (a prior), gait-phase map and
+    # state machine published
+    shares = {mid: _layer_shares(result.traces[mid].layer) for mid in result.contact}
     header = f"{'wheel':>5} {'contact':>8}"
+    if any(v is not None for v in shares.values()):
+        header += f" {'warm-up':>7} {'map':>5} {'machine':>7}"
     if ev is not None:
         header += f" {'acc':>6} {'F1':>6} {'td_rec':>6} {'td_false':>8} {'lat_ms':>6}"
     print(header)
     for mid in sorted(result.contact):
         line = f"{mid:>5} {float(result.contact[mid].mean()):8.3f}"
+        share = shares[mid]
+        if share is not None:
+            line += f" {share[0]:7.3f} {share[1]:5.3f} {share[2]:7.3f}"
         if ev is not None and mid in ev.per_wheel:
             m = ev.per_wheel[mid]
             line += (
@@ -111,8 +123,25 @@ def run(args: argparse.Namespace) -> int:
         print(line)
     if ev is not None:
         p = ev.pooled
+        pad = " " * 22 if any(v is not None for v in shares.values()) else ""
         print(
-            f"{'all':>5} {'':8} {p.accuracy:6.3f} {p.f1:6.3f} {p.touchdown_recall:6.2f} "
+            f"{'all':>5} {'':8}{pad} {p.accuracy:6.3f} {p.f1:6.3f} {p.touchdown_recall:6.2f} "
             f"{p.touchdowns_false:8d} {p.latency_ms_median:6.0f}"
         )
     return 0
+
+
+def _layer_shares(layer: UInt8Array | None) -> tuple[float, float, float] | None:
+    """The shares of the warm-up, the map and the state machine (the offline edge refinement
+    counted with the map, whose edges it moves) among ours' published decisions."""
+    if layer is None:
+        return None
+    import numpy as np
+
+    from rimless.detect.ours import LAYER_EDGES, LAYER_MACHINE, LAYER_MAP, LAYER_WARM_UP
+
+    counts = np.bincount(layer, minlength=LAYER_EDGES + 1)
+    published = counts[[LAYER_WARM_UP, LAYER_MAP, LAYER_MACHINE, LAYER_EDGES]]
+    total = max(int(published.sum()), 1)
+    warm, by_map, machine, edges = (float(c) / total for c in published)
+    return warm, by_map + edges, machine
