@@ -169,6 +169,31 @@ def test_png_renders(tmp_path: Path) -> None:
     assert float(img[..., :3].std()) > 0.05  # not blank
 
 
+def test_png_shades_a_warm_up_within_its_band(tmp_path: Path) -> None:
+    """The PNG draws a detector's learning span where the interactive figure does: inside its
+    contact band, over the span's time only."""
+    import matplotlib.image as mpimg
+
+    view = _wheel("05", n=1000)
+    learning = np.zeros(1000, dtype=bool)
+    learning[200:500] = True
+    first = dataclasses.replace(view.detectors[0], learning=learning)
+    images = []
+    for v in (view, dataclasses.replace(view, detectors=(first, *view.detectors[1:]))):
+        path = tmp_path / f"w{len(images)}.png"
+        path.write_bytes(figure_png(wheel_figure(v)))
+        images.append(mpimg.imread(path)[..., :3])
+    changed = np.argwhere(np.abs(images[1] - images[0]).max(axis=2) > 0.02)
+    assert changed.size
+    rows, cols = changed[:, 0], changed[:, 1]
+    height, width = images[0].shape[:2]
+    # within the contact row (the middle of the three), and over 2-5 s of the 0-10 s axis
+    assert rows.min() > 0.3 * height
+    assert rows.max() < 0.8 * height
+    assert cols.min() > 0.2 * width
+    assert cols.max() < 0.6 * width
+
+
 @pytest.mark.browser
 def test_report_renders_in_chromium(tmp_path: Path, chromium: Callable[[Path], PageLoad]) -> None:
     path = _write_report(tmp_path / "r.html")

@@ -2,9 +2,9 @@
 
 :func:`figure_png` draws a plotly figure of :mod:`rimless.report.figures` with matplotlib, so
 the PNG shows exactly what the interactive view shows: line traces (steps, dashes), bars, heat
-maps, stacked subplots and secondary y axes, band tick labels, shaded spans and horizontal
-lines. Traces hidden until clicked in the legend (``visible="legendonly"``) are left out.
-Never opens a window: the Agg canvas renders to bytes.
+maps, stacked subplots and secondary y axes, band tick labels, shaded spans (whole-height and
+within a band) and horizontal lines. Traces hidden until clicked in the legend
+(``visible="legendonly"``) are left out. Never opens a window: the Agg canvas renders to bytes.
 """
 
 from __future__ import annotations
@@ -34,6 +34,7 @@ def figure_png(fig: Any, *, width_in: float = 10.0, dpi: int = 150) -> bytes:
     """Render a plotly figure with matplotlib (Agg) and return PNG bytes."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
 
     layout = fig.layout
     height_px = layout.height or 450
@@ -115,6 +116,18 @@ def figure_png(fig: Any, *, width_in: float = 10.0, dpi: int = 150) -> bytes:
             span_ax = axes.get(str(shape.yref).split()[0])
             if span_ax is not None:
                 span_ax.axvspan(shape.x0, shape.x1, color="#bbbbbb", alpha=0.25, lw=0)
+        elif shape.type == "rect" and shape.yref in axes:
+            # a rectangle in data coordinates (a detector's learning span in its contact band)
+            axes[shape.yref].add_patch(
+                Rectangle(
+                    (shape.x0, shape.y0),
+                    shape.x1 - shape.x0,
+                    shape.y1 - shape.y0,
+                    color=shape.fillcolor or "#bbbbbb",
+                    alpha=0.25 if shape.opacity is None else shape.opacity,
+                    lw=0,
+                )
+            )
         elif shape.type == "line" and shape.y0 == shape.y1:
             ref = "y" + str(shape.yref or "y")[1:].replace(" domain", "")
             target = axes.get(ref if ref != "y" else "y", next(iter(axes.values()), None))
