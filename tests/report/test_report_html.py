@@ -178,7 +178,7 @@ def test_png_shades_a_warm_up_within_its_band(tmp_path: Path) -> None:
     learning = np.zeros(1000, dtype=bool)
     learning[200:500] = True
     first = dataclasses.replace(view.detectors[0], learning=learning)
-    images = []
+    images: list[np.ndarray] = []
     for v in (view, dataclasses.replace(view, detectors=(first, *view.detectors[1:]))):
         path = tmp_path / f"w{len(images)}.png"
         path.write_bytes(figure_png(wheel_figure(v)))
