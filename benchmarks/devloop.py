@@ -248,10 +248,11 @@ def _recording(path: Path | str, spec: SimSpec, perturbation: str | None) -> Rec
 def _cached_runs(
     name: str, *, cache: Path, probe_seed: int, perturbation: str | None
 ) -> list[SimSpec]:
-    # suite `name`'s runs, every one of them in the cache (else: how to simulate them)
+    # suite `name`'s scored runs (_gain_key: not the benchmark's runs that do not drive), every
+    # one of them in the cache (else: how to simulate them)
     if perturbation is not None:
         _perturbation(perturbation)  # (an unknown name fails here, not in every worker)
-    specs = suite_runs(name, probe_seed=probe_seed)
+    specs = [s for s in suite_runs(name, probe_seed=probe_seed) if _gain_key(name, s) is not None]
     missing = [run_key(s) for s in specs if not _path(cache, name, s).exists()]
     if missing:
         raise RimlessError(
@@ -311,8 +312,7 @@ def score_suite(
     per_run: dict[str, dict[str, Any]] = {}
     for spec, (key, contact, probability) in zip(specs, decided, strict=True):
         gain_key = _gain_key(name, spec)
-        if gain_key is None:
-            continue
+        assert gain_key is not None  # (_cached_runs: scored runs only)
         rec = _recording(_path(cache, name, spec), spec, perturbation)
         pooled.setdefault(gain_key, Pooled()).add(spec.name, rec, contact, probability)
         one = Pooled()
@@ -377,8 +377,8 @@ def layer_errors(
     pooled: dict[str, Any] = {}
     for spec, counts in zip(specs, _map(_layer_counts, work, jobs=jobs), strict=True):
         gain_key = _gain_key(name, spec)
-        if gain_key is not None:
-            pooled[gain_key] = pooled.get(gain_key, 0) + counts
+        assert gain_key is not None  # (_cached_runs: scored runs only)
+        pooled[gain_key] = pooled.get(gain_key, 0) + counts
     return pooled
 
 

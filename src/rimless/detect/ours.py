@@ -303,8 +303,8 @@ LAYER_MACHINE, LAYER_MAP, LAYER_WARM_UP, LAYER_HELD, LAYER_EDGES = 0, 1, 2, 3, 4
 map, the warm-up, or nothing (a disabled drive: the last decision held); offline also the edge
 refinement (:func:`decide_offline`: a decision it moved)."""
 LAYER_NAMES = ("machine", "map", "warm-up", "held", "edges")
-"""The names of the ``LAYER_*`` codes, indexed by code."""
-_LAYER_NAMES = ("machine", "map", "warm-up")  # their keys in LAYER_ERROR
+"""The names of the ``LAYER_*`` codes, indexed by code (the first three are also the keys of
+their error rates in :data:`rimless.detect.probability.LAYER_ERROR`)."""
 LOAD_MEMORY_SPOKES = 2.0
 """Memory, spoke periods turned, of whether the other wheels carry the load while a wheel's
 current is at its lowest (:meth:`OursCore._load_share`)."""
@@ -923,7 +923,7 @@ class OursCore:
                 layers[k, i] = layer
                 p_i = contact_probability(
                     zp,
-                    prior_error=LAYER_ERROR[_LAYER_NAMES[layer]],
+                    prior_error=LAYER_ERROR[LAYER_NAMES[layer]],
                     residual=residual,
                     band=ev_th[i],
                     amplitude=self.amp[i],
