@@ -19,13 +19,20 @@ directory and scores one detector on them, pooled the way the benchmark pools
     spoke deflection 1-8 mm and foot time constant 8-30 ms. Held out from every constant's
     choice; the seed 20261225 draws "the re-drawn probe" of the log's entry of 2026-12-24,
     18-21 UTC.
+``slopes``
+    :func:`slope_specs`: the tripod and synchronous gaits on level ground and on slopes of
+    +-0.09, +-0.17 and +-0.35 rad (5, 10 and 20 degrees, positive uphill) at 1 and 3 rad/s, and
+    random driving on rough ground at +-0.17 rad, 15 s each, every run at current gains 1 and
+    0.1 and scored per gain (physics no other suite has: a slope adds the weight's component
+    along it to every stance).
 
 Each run is detected as ``rimless detect`` does without a calibration (self-calibrating), with
 the run's own rover parameters (:meth:`rimless.sim.SimSpec.params`). ``--set MODULE.NAME=VALUE``
 replaces a module constant in every worker before detecting (a literal, read by
 :func:`ast.literal_eval`), so a constant's sweep needs no edit of the source. Usage::
 
-    python benchmarks/devloop.py simulate benchmark generalization probe --cache /tmp/rimless-dev
+    python benchmarks/devloop.py simulate benchmark generalization probe slopes \\
+        --cache /tmp/rimless-dev
     python benchmarks/devloop.py score benchmark --cache /tmp/rimless-dev --per-run base.json
     python benchmarks/devloop.py score benchmark --cache /tmp/rimless-dev \\
         --set rimless.detect.template.RAMP_HALF_FRACTION=0.5 --against base.json
@@ -40,8 +47,8 @@ detects and scores every run perturbed by one of the benchmark's robustness pert
 (:data:`rimless.bench.robustness.PERTURBATIONS`, e.g. ``offset-0.3A``), drawn from the run's
 own seed. ``simulate --rate HZ`` simulates the motion controllers sampling at another rate than
 the simulator's 100 Hz (:meth:`rimless.sim.config.Integration.at_rate`), into a cache of its
-own: a cache holds one rate (``devloop.json`` in it). Simulating the three suites takes about
-20 s on 2 cores (``--jobs``), scoring one about 35 s.
+own: a cache holds one rate (``devloop.json`` in it). Simulating the four suites takes about
+30 s on 2 cores (``--jobs``), scoring one about 20-35 s.
 """
 
 from __future__ import annotations
@@ -73,7 +80,7 @@ from rimless.recording import Recording
 from rimless.sim import SimSpec, suite
 from rimless.sim.config import Compliance, DriveTuning, Integration
 
-SUITES = ("benchmark", "generalization", "probe")
+SUITES = ("benchmark", "generalization", "probe", "slopes")
 PERTURBATION_NAMES = tuple(p.name for p in PERTURBATIONS)
 PROBE_RUNS = 60
 PROBE_SEED = 20261225
@@ -118,6 +125,34 @@ def probe_specs(seed: int = PROBE_SEED, runs: int = PROBE_RUNS) -> list[SimSpec]
     return specs
 
 
+SLOPES_RAD = (-0.35, -0.17, -0.09, 0.0, 0.09, 0.17, 0.35)
+"""The ``slopes`` suite's ground inclinations, rad (positive uphill)."""
+SLOPE_DURATION_S = 15.0
+"""Length of each ``slopes`` run, s."""
+
+
+def slope_specs() -> list[SimSpec]:
+    """The ``slopes`` suite's runs (module docstring), each at current gain 1 (the suite
+    scores each at both gains, :func:`suite_runs`)."""
+    shapes = [
+        (case, slope, speed)
+        for case in ("rover-tripod", "rover-sync")
+        for speed in (1.0, 3.0)
+        for slope in SLOPES_RAD
+    ] + [("rover-rough", slope, 2.0) for slope in (-0.17, 0.17)]
+    return [
+        SimSpec(
+            name=f"s{k:02d}_{case}_{slope:+.2f}rad_{speed:g}rad-s",
+            case=case,
+            speed_rad_s=speed,
+            duration_s=SLOPE_DURATION_S,
+            slope_rad=slope,
+            seed=9500 + k,
+        )
+        for k, (case, slope, speed) in enumerate(shapes)
+    ]
+
+
 def suite_runs(name: str, *, probe_seed: int = PROBE_SEED) -> list[SimSpec]:
     """Every run of suite ``name``, each at the current gain it is scored at."""
     if name == "benchmark":
@@ -130,6 +165,10 @@ def suite_runs(name: str, *, probe_seed: int = PROBE_SEED) -> list[SimSpec]:
         return suite("generalization")
     if name == "probe":
         return probe_specs(probe_seed)
+    if name == "slopes":
+        return [
+            dataclasses.replace(s, current_gain=g) for s in slope_specs() for g in CURRENT_GAINS
+        ]
     raise RimlessError(f"suite: must be one of {', '.join(SUITES)}, got {name!r}")
 
 
@@ -264,6 +303,8 @@ def _cached_runs(
 
 def _gain_key(name: str, spec: SimSpec) -> str | None:
     # the pool a run is scored in (None: not scored, a benchmark run that does not drive)
+    if name == "slopes":
+        return f"{spec.current_gain:g}"
     if name != "benchmark":
         return "own"
     return f"{spec.current_gain:g}" if spec.case in DRIVING_CASES else None

@@ -53,6 +53,19 @@ def test_benchmark_runs_at_both_gains(devloop: ModuleType) -> None:
         devloop.suite_runs("nope")
 
 
+def test_slopes_run_both_gaits_up_and_down_at_both_gains(devloop: ModuleType) -> None:
+    from rimless.bench.quality import CURRENT_GAINS
+
+    runs = devloop.suite_runs("slopes")
+    assert len(runs) == len(CURRENT_GAINS) * len(devloop.slope_specs())
+    assert len({devloop.run_key(s) for s in runs}) == len(runs)
+    for case in ("rover-tripod", "rover-sync"):
+        slopes = {s.slope_rad for s in runs if s.case == case}
+        assert slopes == set(devloop.SLOPES_RAD)
+        assert min(slopes) < 0.0 < max(slopes)
+    assert {devloop._gain_key("slopes", s) for s in runs} == {f"{g:g}" for g in CURRENT_GAINS}
+
+
 def test_a_cache_holds_runs_of_one_controller_rate(devloop: ModuleType, tmp_path: Path) -> None:
     cache = tmp_path / "cache"
     devloop._claim_rate(cache, 100.0)

@@ -42,6 +42,16 @@ def test_simulate_at_another_controller_rate(
     assert not (tmp_path / "x.h5").exists()
 
 
+def test_simulate_on_a_slope(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "up.h5"
+    args = ["simulate", "rover-sync", "--duration", "1", "--slope", "0.2", "-o", str(out)]
+    assert main(args) == 0
+    assert read_recording(out).attrs["slope_rad"] == 0.2
+    assert main(["simulate", "rover-sync", "--slope", "1", "-o", str(tmp_path / "x.h5")]) == 2
+    assert "slope_rad" in capsys.readouterr().err
+    assert not (tmp_path / "x.h5").exists()
+
+
 def test_simulate_usage_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = str(tmp_path / "x.h5")
     assert main(["simulate", "-o", out]) == 2

@@ -83,6 +83,46 @@ def test_sync_gait_on_flat_ground_keeps_contact() -> None:
         assert rec.ground_truth_contact[wheel_id][mask].mean() > 0.95
 
 
+def test_a_slope_costs_the_weights_power_along_it() -> None:
+    # uphill at angle a the drives deliver M g sin(a) v more than on the level (v: a rimless
+    # wheel advances 2 l sin(pi / n) per spoke period 2 pi / n of its angle, and its round
+    # foot of radius r rolls r per radian on top); the wheels'
+    # power from the current: (k_t I - tau_c) iota w (the speed stays positive), times eta_GB
+    # while motoring, over it while braking (the gearbox efficiency in the direction of power
+    # flow, rimless.sim.engine)
+    slope = 0.2
+    drive = PARAMS.drive
+    power = {}
+    for angle in (0.0, slope):
+        rec = simulate(
+            "rover-sync", duration_s=6.0, speed_rad_s=2.0, seed=3, sensor=IDEAL, slope_rad=angle
+        )
+        mask = _steady(rec, "01", after_s=1.5)
+        current = np.array([rec.motors[w].current_a[mask] for w in rec.motor_ids])
+        speed = np.array([rec.motors[w].velocity_rad_s[mask] for w in rec.motor_ids])
+        assert rec.attrs["slope_rad"] == angle
+        motor_torque = drive.torque_constant_nm_per_a * current - drive.coulomb_friction_nm
+        motor_power = motor_torque * drive.gear_ratio * speed
+        eta = drive.gearbox_efficiency
+        wheel_power = np.where(motor_power > 0.0, motor_power * eta, motor_power / eta)
+        power[angle] = float(wheel_power.sum(axis=0).mean())
+    geo = PARAMS.geometry
+    n = geo.spoke_count
+    advance_m_per_rad = (
+        2.0 * geo.leg_length_m * math.sin(math.pi / n) / (2.0 * math.pi / n) + geo.foot_radius_m
+    )
+    velocity = 2.0 * advance_m_per_rad
+    expected = PARAMS.rover.total_mass_kg * PARAMS.rover.gravity_m_s2 * math.sin(slope) * velocity
+    assert power[slope] - power[0.0] == pytest.approx(expected, rel=0.05)
+
+
+def test_a_level_slope_is_the_default_scene() -> None:
+    a = simulate("rover-tripod", duration_s=1.5, seed=4, slope_rad=0.0)
+    b = simulate("rover-tripod", duration_s=1.5, seed=4)
+    for w in a.motor_ids:
+        np.testing.assert_array_equal(a.motors[w].current_a, b.motors[w].current_a)
+
+
 def test_tripod_gait_one_touchdown_per_spoke_period_groups_alternating() -> None:
     speed = 2.0
     rec = simulate("rover-tripod", duration_s=6.0, speed_rad_s=speed, seed=6, sensor=IDEAL)
@@ -187,4 +227,7 @@ def test_bad_arguments_name_the_key() -> None:
         simulate("wheel-flat", terrain="bumpy")
     with pytest.raises(ParameterError, match="current_gain"):
         simulate("wheel-flat", current_gain=0.0)
+    for slope in (0.6, float("nan")):
+        with pytest.raises(ParameterError, match="slope_rad"):
+            simulate("rover-sync", slope_rad=slope)
     assert len(CASES) == 10

@@ -83,6 +83,9 @@ class SceneSpec:
         blocked_wheels: wheels whose rotation is blocked (tied to the bench).
         crevice: rig only: walls that trap the wheel.
         terrain: a heightfield instead of the flat plane.
+        slope_rad: the ground's inclination along +x, the direction in which a positive wheel
+            velocity drives, rad (positive: uphill). Built as gravity tilted by it in the x-z
+            plane (the ground and every start height stay as on the level).
     """
 
     rover: bool
@@ -95,6 +98,7 @@ class SceneSpec:
     blocked_wheels: tuple[str, ...] = ()
     crevice: Crevice | None = None
     terrain: Heightfield | None = field(default=None, compare=False)
+    slope_rad: float = 0.0
 
 
 def spoke_stiffness_n_per_m(params: Params, compliance: Compliance) -> float:
@@ -329,10 +333,13 @@ def build_mjcf(
         for wheel_id in spec.wheel_ids
     ]
     g = params.rover.gravity_m_s2
+    # on a slope of angle a, uphill towards +x: gravity (-g sin a, 0, -g cos a) (0 - x: no
+    # negative zero on the level)
+    gravity = _vec(0.0 - g * math.sin(spec.slope_rad), 0.0, -g * math.cos(spec.slope_rad))
     return f"""<mujoco model="rimless">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{_f(timestep_s)}" integrator="implicitfast" solver="Newton" jacobian="dense"
-          gravity="0 0 {_f(-g)}" cone="pyramidal" iterations="30" ls_iterations="10">
+          gravity="{gravity}" cone="pyramidal" iterations="30" ls_iterations="10">
     <flag energy="disable"/>
   </option>
   <visual><global offwidth="640" offheight="480"/></visual>

@@ -17,9 +17,14 @@ from rimless.sim.config import Compliance, ContactTruth, DriveTuning, Integratio
 from rimless.sim.engine import contact_with_hysteresis, run_scene
 from rimless.sim.sensor import SensorModel, measure
 
-__all__ = ["FrameCallback", "scale_loads", "simulate"]
+__all__ = ["MAX_SLOPE_RAD", "FrameCallback", "scale_loads", "simulate"]
 
 FrameCallback = Callable[[object, object, float], None]
+
+MAX_SLOPE_RAD = 0.5
+"""The steepest ground :func:`simulate` builds, rad (about 29 degrees, either way): a choice,
+well within the feet's grip (:attr:`rimless.sim.config.Compliance.foot_friction` = 1 holds up to
+45 degrees)."""
 
 
 def scale_loads(params: Params, load_scale: float) -> Params:
@@ -43,6 +48,7 @@ def simulate(
     speed_rad_s: float = 2.0,
     duration_s: float = 10.0,
     terrain: str | int | None = None,
+    slope_rad: float = 0.0,
     seed: int = 0,
     current_gain: float = 1.0,
     params: Params | None = None,
@@ -64,6 +70,9 @@ def simulate(
         duration_s: recording length, s.
         terrain: ``"flat"``, ``"rough"`` (heightfield from ``seed``) or an integer terrain
             seed; default per case.
+        slope_rad: the ground's inclination in the direction a positive wheel velocity drives,
+            rad (positive: uphill), at most ``MAX_SLOPE_RAD`` either way; the whole scene is
+            tilted (gravity, :class:`rimless.sim.mjcf.SceneSpec`).
         seed: the random seed: start angles, random commands, sensor figures and noise.
         current_gain: the reported current's scale (1: amperes of winding current).
         params: the rover parameters (default SCOUT).
@@ -76,6 +85,10 @@ def simulate(
 
     Deterministic for given arguments.
     """
+    if not (math.isfinite(slope_rad) and abs(slope_rad) <= MAX_SLOPE_RAD):
+        raise ParameterError(
+            f"slope_rad: must be a finite angle within +-{MAX_SLOPE_RAD} rad, got {slope_rad!r}"
+        )
     if not (math.isfinite(current_gain) and current_gain > 0):
         raise ParameterError(f"current_gain: must be a positive number, got {current_gain!r}")
     mujoco = import_mujoco()
@@ -102,7 +115,7 @@ def simulate(
     sensor = sensor or SensorModel.randomised(sensor_rng)
     true = run_scene(
         p,
-        setup.spec,
+        dataclasses.replace(setup.spec, slope_rad=float(slope_rad)),
         setup.schedule,
         initial_angle_rad=setup.initial_angle_rad,
         compliance=compliance,
@@ -139,6 +152,7 @@ def simulate(
         "speed_rad_s": float(speed_rad_s),
         "duration_s": float(duration_s),
         "terrain": setup.terrain,
+        "slope_rad": float(slope_rad),
         "seed": int(seed),
         "current_gain": float(current_gain),
         "load_scale": float(load_scale),

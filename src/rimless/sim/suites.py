@@ -34,6 +34,7 @@ class SimSpec:
         speed_rad_s: commanded wheel velocity, rad/s.
         duration_s: length, s.
         terrain: ``"flat"``, ``"rough"``, a terrain seed, or None (case default).
+        slope_rad: the ground's inclination along the driving direction, rad (positive uphill).
         seed: random seed.
         current_gain: reported current scale.
         load_scale: factor on the wheel loads.
@@ -48,6 +49,7 @@ class SimSpec:
     speed_rad_s: float = 2.0
     duration_s: float = 10.0
     terrain: str | int | None = None
+    slope_rad: float = 0.0
     seed: int = 0
     current_gain: float = 1.0
     load_scale: float = 1.0
@@ -76,6 +78,7 @@ class SimSpec:
             speed_rad_s=self.speed_rad_s,
             duration_s=self.duration_s,
             terrain=self.terrain,
+            slope_rad=self.slope_rad,
             seed=self.seed,
             current_gain=self.current_gain,
             params=self.params(params),

@@ -67,6 +67,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="flat|rough|SEED",
         help="ground (default per case)",
     )
+    parser.add_argument(
+        "--slope",
+        type=float,
+        default=0.0,
+        metavar="RAD",
+        help="ground inclination along the driving direction, rad, positive uphill (default 0)",
+    )
     parser.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default 0)")
     parser.add_argument(
         "--current-gain",
@@ -135,6 +142,7 @@ def run(args: argparse.Namespace) -> int:
         "speed_rad_s": args.speed,
         "duration_s": args.duration,
         "terrain": args.terrain,
+        "slope_rad": args.slope,
         "seed": args.seed,
         "current_gain": args.current_gain,
         "params": params,
