@@ -459,3 +459,34 @@ def test_phase_map_refresh_never_starts_a_stance_mid_air(
         assert started_mid_air == 0
     else:
         assert started_mid_air > 0
+
+
+def _braking_stances(depths: np.ndarray, noise: float, seed: int) -> tuple[np.ndarray, ...]:
+    # one wheel, one sample per bin: in each spoke period a stance on the first 60 % that
+    # brakes the wheel (its current below the air throughout), as deep as that period's entry
+    # of `depths` (rough ground: the load varies from stance to stance), and the air, 0.05 A,
+    # on the rest
+    rng = np.random.default_rng(seed)
+    frac = (np.arange(BINS) + 0.5) / BINS
+    dip = np.sin(np.pi * np.minimum(frac / 0.6, 1.0))
+    cur = np.concatenate([0.05 - d * dip for d in depths])
+    pos = (np.arange(cur.size) + 0.5) * PERIOD / BINS
+    return pos, cur + rng.normal(0.0, noise, cur.size), frac >= 0.65
+
+
+def test_phase_map_finds_quiet_air_above_a_level_locked_below_it() -> None:
+    # the per-sample air level is locked below the air (at -0.3 A): every bin reads contact,
+    # the air is no flat bottom (the stances are below it) and spans less than FLAT_FAR_SPAN;
+    # but it is far quieter over its visits than the stances, so it is the air
+    depths = np.random.default_rng(3).uniform(0.5, 2.5, 12)
+    pos, cur, air = _braking_stances(depths, 0.02, seed=5)
+    pm = PhaseMap(1, N, crossing_margin=3.0)
+    _run(pm, pos, cur, sigma=0.02, level=-0.3)
+    assert (pm.labels[0][air] == 0).all()
+    frac = (np.arange(BINS) + 0.5) / BINS
+    assert (pm.labels[0][(frac > 0.1) & (frac < 0.5)] == 1).all()  # (its ends are in the band)
+    # the same stances repeating exactly (no spread to tell): the air is not found
+    pos, cur, air = _braking_stances(np.full(12, 1.5), 0.02, seed=5)
+    same = PhaseMap(1, N, crossing_margin=3.0)
+    _run(same, pos, cur, sigma=0.02, level=-0.3)
+    assert (same.labels[0][air] == 1).all()

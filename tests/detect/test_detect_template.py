@@ -12,7 +12,9 @@ from rimless.detect.template import (
     classify_template,
     flat_level,
     flat_level_near,
+    longest_flat_run,
     low_flat_level,
+    quiet_flat_run_level,
     run_descends,
     smooth_template,
 )
@@ -285,3 +287,38 @@ def test_low_flat_level_throughout_keeps_air_that_falls_at_its_start() -> None:
     ramp = np.where(frac < 0.5, np.sin(np.pi * frac / 0.5), 0.1 * (1.0 - frac) / 0.5)
     assert low_flat_level(ramp, th, min_bins=0.25 * BINS) is None
     assert low_flat_level(ramp, th, min_bins=0.25 * BINS, throughout=True) is None
+
+
+def test_quiet_flat_run_level_finds_the_air_above_a_braking_stance() -> None:
+    # rough ground: the stance brakes the wheel (its current below the air throughout) and
+    # varies from stance to stance; the air, 0.05 on the last 40 % of the period, is friction
+    # and sensor noise, the same at every visit
+    frac = (np.arange(BINS) + 0.5) / BINS
+    t = np.where(frac < 0.6, 0.05 - 0.5 * np.sin(np.pi * frac / 0.6), 0.05)
+    th = np.full(BINS, 0.05)
+    run = longest_flat_run(t, th)
+    spread = np.where(frac < 0.6, 0.2, 0.02)
+    got = quiet_flat_run_level(t, th, run, spread, min_bins=0.25 * BINS, noise=0.02)
+    assert got is not None
+    assert abs(got - 0.05) < 1e-12
+    # a stance as regular as the air (flat ground), or the sensor noise burying the load's
+    # variation (the other bins' spread within QUIET_NOISE of it): no contrast, no level
+    even = np.full(BINS, 0.02)
+    assert quiet_flat_run_level(t, th, run, even, min_bins=0.25 * BINS, noise=0.02) is None
+    loud = spread.copy()
+    loud[frac >= 0.6] = 0.15
+    assert quiet_flat_run_level(t, th, run, loud, min_bins=0.25 * BINS, noise=0.02) is None
+    assert quiet_flat_run_level(t, th, run, spread, min_bins=0.25 * BINS, noise=0.15) is None
+    # shorter than asked for
+    assert quiet_flat_run_level(t, th, run, spread, min_bins=0.5 * BINS, noise=0.02) is None
+    # a stretch that descends in the order of rotation is a gravity tail, however quiet
+    tail = np.where(frac >= 0.6, 0.05 - 0.1 * (frac - 0.6) / 0.4, t)
+    tail_run = longest_flat_run(tail, th)
+    assert tail_run.size > 0.25 * BINS
+    assert (
+        quiet_flat_run_level(tail, th, tail_run, spread, min_bins=0.25 * BINS, noise=0.02) is None
+    )
+    # the whole circle one level: no run to tell
+    flat = np.zeros(BINS)
+    whole = longest_flat_run(flat, th)
+    assert quiet_flat_run_level(flat, th, whole, spread, min_bins=0.25 * BINS, noise=0.02) is None

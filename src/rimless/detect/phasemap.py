@@ -66,6 +66,7 @@ from rimless.detect.template import (
     flat_run_level,
     longest_flat_run,
     low_flat_run_level,
+    quiet_flat_run_level,
     run_descends,
     small_median,
     smooth_template,
@@ -677,6 +678,21 @@ class PhaseMap:
                     floor=floor,
                     forward=forward,
                     throughout=self.load_elsewhere[i],
+                )
+            if flat is None:
+                # a flat stretch far quieter over its visits than the rest of the template
+                # (the air: friction and sensor noise; a stance's load varies from stance to
+                # stance), wherever its level: on rough ground a stance that brakes the wheel
+                # has its current below the air throughout, and a level locked below the air
+                # makes the air read as contact too (docs/detection-log.md, 2026-12-25)
+                flat = quiet_flat_run_level(
+                    t,
+                    th,
+                    self._flat_run(slot, t, th),
+                    np.sqrt(np.maximum(np.array(self._var[slot]), 0.0)),
+                    min_bins=LOW_FLAT_FRACTION * self.bins,
+                    noise=sigma,
+                    forward=forward,
                 )
             alt = small_median(t) if flat is None else flat
             lab2 = self._classify(t - alt, th, direction, scale, transfer)

@@ -42,6 +42,7 @@ __all__ = [
     "longest_flat_run",
     "low_flat_level",
     "low_flat_run_level",
+    "quiet_flat_run_level",
     "run_descends",
     "small_median",
     "smooth_template",
@@ -85,6 +86,14 @@ than ``[1, 2, 1] / 4`` (0.61), so at 96 bins 5 is never chosen; it is the widest
 the fallback, only for templates of 5 to 8 bins."""
 SMOOTH_NOISE = math.sqrt(6.0) / 4.0
 """The factor by which the ``[1, 2, 1] / 4`` smoothing scales independent noise per bin."""
+QUIET_CONTRAST = 2.0
+"""A flat stretch is quiet (:func:`quiet_flat_run_level`) if the median spread of the other bins
+over their visits is more than this many times its own (dimensionless). On the benchmark suite
+1.5, 2 and 3 select the same stretches (``docs/detection-log.md``, 2026-12-25, 02-03 UTC)."""
+QUIET_NOISE = 2.0
+"""... and if that spread is more than this many per-sample noise standard deviations
+(dimensionless): where the sensor noise dominates every bin's spread (current gain 0.1), the
+spread tells nothing. 1 and 2 select the same stretches on the benchmark suite."""
 
 
 def _rotation(b: int) -> tuple[np.ndarray, np.ndarray]:
@@ -413,6 +422,45 @@ def low_flat_run_level(
     ):
         return None
     return flat
+
+
+def quiet_flat_run_level(
+    template: np.ndarray,
+    threshold: np.ndarray,
+    run: np.ndarray,
+    spread: np.ndarray,
+    *,
+    min_bins: float,
+    noise: float,
+    forward: bool = True,
+) -> float | None:
+    """The level of the template's longest flat run if it is the air by its quietness.
+
+    ``spread`` is each bin's standard deviation over its visits (the current's, not the mean's)
+    and ``noise`` the per-sample noise standard deviation. In the air the current is friction
+    and sensor noise, the same at every visit; in a stance it carries the load, which varies
+    from stance to stance with the ground and with the share the other wheels take (rough
+    ground: the air's spread at the sensor noise, the stance's three to ten times it). So the
+    run (:func:`longest_flat_run`) is the air, wherever its level, if it spans more than
+    ``min_bins``, does not descend in the order of rotation (:func:`run_descends` by half a
+    median band half-width: a gravity tail), and the median spread of the other bins is more
+    than ``QUIET_CONTRAST`` times its own and more than ``QUIET_NOISE`` times ``noise``. A
+    regular gait on flat ground, whose stances repeat, or a current whose sensor noise buries
+    the load's variation, gives no such contrast: None. This finds the air *above* a level
+    locked off it too (a stance that brakes the wheel, its current below the air throughout),
+    where the flat-bottom rules (:func:`low_flat_level`) look only below.
+    """
+    if run.size <= min_bins or run.size >= template.size:
+        return None
+    if run_descends(template, run, by=0.5 * small_median(threshold), forward=forward):
+        return None
+    inside = np.zeros(template.size, dtype=bool)
+    inside[run] = True
+    quiet = small_median(spread[inside])
+    loud = small_median(spread[~inside])
+    if loud <= QUIET_CONTRAST * quiet or loud <= QUIET_NOISE * noise:
+        return None
+    return small_median(template[run])
 
 
 def flat_level_near(
