@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
 
-from rimless.detect import DetectionResult, OursCore, StreamInput, ours
+from rimless.detect import DetectionResult, OursCore, StreamInput, ours, phasemap
 from rimless.detect.ours import LAYER_MACHINE
 from rimless.params import load_params
 from rimless.recording import Recording
@@ -266,19 +267,33 @@ def test_ours_publishes_a_stance_the_current_shows_where_the_map_says_air(
     """Stances whose liftoff angle varies from period to period: where a stance lasts past the
     angle the gait-phase template learnt as the liftoff, the current stays far above the air
     level, and after ``STANCE_CONFIRM_S`` the map's air is not published. From the ninth period
-    on, no stance sample is published air (noise seeds 0-3); without the rule, 6-13 were."""
+    on, no stance sample is published air (noise seeds 0-3); without the rule, 6-18 are. Since
+    2026-12-25 the template's own classification takes part of them too: the bins where the
+    liftoff varies vary from visit to visit, and are contact
+    (:func:`rimless.detect.template.grow_into_loud_air`); with that alone, 0-3 are."""
     params = load_params(None)
-    for seed in range(4):
+
+    def air_in_stance(seed: int, *, stance_rule: bool, grow_rule: bool) -> int:
         block, stance = _stances_with_jittered_liftoffs(seed)
-        late = slice(800, None)
-        core = OursCore(params, ["01"], delta_s=0.01)
-        contact = core.process(block).contact[:, 0].astype(bool)
-        assert not (stance & ~contact)[late].any(), seed
         with monkeypatch.context() as patch:
-            patch.setattr(ours, "STANCE_BANDS", math.inf)  # the rule off
+            if not stance_rule:
+                patch.setattr(ours, "STANCE_BANDS", math.inf)
+            if not grow_rule:
+                patch.setattr(phasemap, "grow_into_loud_air", _no_growth)
             core = OursCore(params, ["01"], delta_s=0.01)
             contact = core.process(block).contact[:, 0].astype(bool)
-        assert (stance & ~contact)[late].any(), seed
+        return int((stance & ~contact)[800:].sum())
+
+    for seed in range(4):
+        assert air_in_stance(seed, stance_rule=True, grow_rule=True) == 0, seed
+        assert air_in_stance(seed, stance_rule=True, grow_rule=False) == 0, seed
+        neither = air_in_stance(seed, stance_rule=False, grow_rule=False)
+        assert neither > 0, seed
+        assert air_in_stance(seed, stance_rule=False, grow_rule=True) < neither, seed
+
+
+def _no_growth(labels: np.ndarray, spread: np.ndarray, *, noise: float, min_bins: float) -> Any:
+    return np.array(labels, dtype=np.uint8)
 
 
 def test_ours_lets_a_wheel_lifted_after_driving_go_off_its_gait() -> None:

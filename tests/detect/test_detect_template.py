@@ -12,6 +12,7 @@ from rimless.detect.template import (
     classify_template,
     flat_level,
     flat_level_near,
+    grow_into_loud_air,
     longest_flat_run,
     low_flat_level,
     quiet_flat_run_level,
@@ -322,3 +323,43 @@ def test_quiet_flat_run_level_finds_the_air_above_a_braking_stance() -> None:
     flat = np.zeros(BINS)
     whole = longest_flat_run(flat, th)
     assert quiet_flat_run_level(flat, th, whole, spread, min_bins=0.25 * BINS, noise=0.02) is None
+
+
+def test_grow_into_loud_air_takes_the_varying_edges_of_a_stance() -> None:
+    # a stance on bins 30-59; the air's spread over the visits at the sensor noise (0.02),
+    # except where a liftoff's angle varies from stride to stride (bins 60-64, loud) and at a
+    # loud bin inside the air that no stance touches (bin 80)
+    labels = np.zeros(BINS, dtype=np.uint8)
+    labels[30:60] = 1
+    spread = np.full(BINS, 0.02)
+    spread[30:60] = 0.3
+    spread[60:65] = 0.15
+    spread[80] = 0.15
+    got = grow_into_loud_air(labels, spread, noise=0.02)
+    expect = labels.copy()
+    expect[60:65] = 1
+    np.testing.assert_array_equal(got, expect)
+    assert labels[60:65].sum() == 0  # (the input is not changed)
+    # across the wrap as well
+    rolled = grow_into_loud_air(np.roll(labels, 40), np.roll(spread, 40), noise=0.02)
+    np.testing.assert_array_equal(rolled, np.roll(expect, 40))
+    # a grown stretch no longer than min_bins (a sharp step's bin, which the samples fill on
+    # one side or the other from visit to visit) is undone
+    np.testing.assert_array_equal(
+        grow_into_loud_air(labels, spread, noise=0.02, min_bins=4), expect
+    )
+    np.testing.assert_array_equal(
+        grow_into_loud_air(labels, spread, noise=0.02, min_bins=5), labels
+    )
+    wrapped = grow_into_loud_air(np.roll(labels, 40), np.roll(spread, 40), noise=0.02, min_bins=5)
+    np.testing.assert_array_equal(wrapped, np.roll(labels, 40))
+    # a wheel whose air varies from visit to visit throughout (it hops: the air's own spread
+    # above QUIET_NOISE deviations), or whose sensor noise is as large as the edges' spread:
+    # nothing grows
+    hopping = np.where(labels == 1, 0.3, 0.06)
+    hopping[60:65] = 0.2
+    np.testing.assert_array_equal(grow_into_loud_air(labels, hopping, noise=0.02), labels)
+    np.testing.assert_array_equal(grow_into_loud_air(labels, spread, noise=0.1), labels)
+    # all air or all contact: as it is
+    np.testing.assert_array_equal(grow_into_loud_air(labels * 0, spread, noise=0.02), 0)
+    np.testing.assert_array_equal(grow_into_loud_air(labels * 0 + 1, spread, noise=0.02), 1)

@@ -64,6 +64,7 @@ from rimless.detect.template import (
     classify_template,
     flat_level_near,
     flat_run_level,
+    grow_into_loud_air,
     longest_flat_run,
     low_flat_run_level,
     quiet_flat_run_level,
@@ -703,6 +704,16 @@ class PhaseMap:
         if n_air >= min_air:
             level = small_median(t[lab == 0])
             lab = self._classify(t - level, th, direction, scale, transfer)
+            # air bins that vary from visit to visit beside a stance: its edge, at an angle
+            # that varies from stride to stride (grow_into_loud_air); not a stretch within the
+            # bins one sample sweeps, which a sharp step at one angle fills at some visits
+            # and not at others
+            lab = grow_into_loud_air(
+                lab,
+                np.sqrt(np.maximum(np.array(self._var[slot]), 0.0)),
+                noise=sigma,
+                min_bins=self._sweep[i] + 1.0,
+            )
             self._level[i] = level
             self._level_ok[i] = True
         else:

@@ -39,6 +39,7 @@ __all__ = [
     "flat_level",
     "flat_level_near",
     "flat_run_level",
+    "grow_into_loud_air",
     "longest_flat_run",
     "low_flat_level",
     "low_flat_run_level",
@@ -88,12 +89,18 @@ SMOOTH_NOISE = math.sqrt(6.0) / 4.0
 """The factor by which the ``[1, 2, 1] / 4`` smoothing scales independent noise per bin."""
 QUIET_CONTRAST = 2.0
 """A flat stretch is quiet (:func:`quiet_flat_run_level`) if the median spread of the other bins
-over their visits is more than this many times its own (dimensionless). On the benchmark suite
-1.5, 2 and 3 select the same stretches (``docs/detection-log.md``, 2026-12-25, 02-03 UTC)."""
+over their visits is more than this many times its own, and an air bin is loud
+(:func:`grow_into_loud_air`) if its spread is more than this many times the air's median
+(dimensionless). On the benchmark suite 1.5, 2 and 3 select the same quiet stretches; with
+the loud bins as well they give its driving cases 0.9215 / 0.9214 / 0.9207 at gain 1, the
+probe 0.8702 / 0.8703 / 0.8704 (``docs/detection-log.md``, 2026-12-25, 02-03 UTC)."""
 QUIET_NOISE = 2.0
 """... and if that spread is more than this many per-sample noise standard deviations
 (dimensionless): where the sensor noise dominates every bin's spread (current gain 0.1), the
-spread tells nothing. 1 and 2 select the same stretches on the benchmark suite."""
+spread tells nothing. 1 and 2 select the same stretches on the benchmark suite. The air is
+quiet (:func:`grow_into_loud_air`) if its median spread is at most this many: a wheel whose
+air varies from visit to visit (a hopping gait: 3 to 8 deviations) shows load nowhere by its
+spread."""
 
 
 def _rotation(b: int) -> tuple[np.ndarray, np.ndarray]:
@@ -461,6 +468,50 @@ def quiet_flat_run_level(
     if loud <= QUIET_CONTRAST * quiet or loud <= QUIET_NOISE * noise:
         return None
     return small_median(template[run])
+
+
+def grow_into_loud_air(
+    labels: np.ndarray, spread: np.ndarray, *, noise: float, min_bins: float = 0.0
+) -> np.ndarray:
+    """The template's contact labels grown into the loud air bins beside them.
+
+    ``labels`` are a classification's 0/1 labels (circular), ``spread`` each bin's standard
+    deviation over its visits (the current's) and ``noise`` the per-sample noise standard
+    deviation. The air's current is friction and sensor noise, the same at every visit: where
+    the air bins' median spread is at most ``QUIET_NOISE`` noise deviations, an air bin whose
+    spread is more than ``QUIET_CONTRAST`` times that and more than ``QUIET_NOISE`` deviations
+    has carried a load at some of its visits. Beside a stance that is a touchdown or a liftoff
+    whose angle varies from stride to stride (rough ground), which the mean over the visits
+    puts inside the band. Such bins become contact wherever they touch a contact run, out to
+    the first quiet bin, unless the stretch grown is no longer than ``min_bins`` (``PhaseMap``
+    passes the bins one sample sweeps plus one: a sharp step at one angle fills its bin from
+    one side or the other from visit to visit, and that bin is loud too). A wheel whose air is
+    loud throughout (it hops), or whose sensor noise hides the load's variation, is left as it
+    is. Returns new labels (the input is not changed).
+    """
+    out = np.array(labels, dtype=np.uint8)
+    air = out == 0
+    if not air.any() or not (~air).any():
+        return out
+    ref = small_median(spread[air])
+    if ref > QUIET_NOISE * noise:
+        return out
+    loud = air & (spread > QUIET_CONTRAST * ref) & (spread > QUIET_NOISE * noise)
+    grow = loud & ((np.roll(out, 1) == 1) | (np.roll(out, -1) == 1))
+    while grow.any():
+        out[grow] = 1
+        loud &= ~grow
+        grow = loud & ((np.roll(out, 1) == 1) | (np.roll(out, -1) == 1))
+    if min_bins > 0.0:
+        # (each grown stretch, circular: a stretch no longer than min_bins is undone)
+        grown = (out == 1) & air
+        shift = int(np.flatnonzero(~grown)[0])
+        rolled = np.roll(grown, -shift).view(np.int8)
+        edges = np.flatnonzero(np.diff(np.concatenate(([0], rolled, [0]))))
+        for start, stop in zip(edges[0::2].tolist(), edges[1::2].tolist(), strict=True):
+            if stop - start <= min_bins:
+                out[(np.arange(start, stop) + shift) % out.size] = 0
+    return out
 
 
 def flat_level_near(
