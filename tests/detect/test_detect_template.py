@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.signal import savgol_filter
 
 from rimless.detect.phasemap import BINS
 from rimless.detect.template import (
+    QUIET_CONTRAST,
+    QUIET_NOISE,
     classify_template,
     flat_level,
     flat_level_near,
@@ -363,3 +368,54 @@ def test_grow_into_loud_air_takes_the_varying_edges_of_a_stance() -> None:
     # all air or all contact: as it is
     np.testing.assert_array_equal(grow_into_loud_air(labels * 0, spread, noise=0.02), 0)
     np.testing.assert_array_equal(grow_into_loud_air(labels * 0 + 1, spread, noise=0.02), 1)
+
+
+def _grow_oracle(labels: np.ndarray, spread: np.ndarray, noise: float, min_bins: float) -> Any:
+    # grow_into_loud_air, literally: grow one bin at a time into loud air touching contact,
+    # then undo every grown stretch no longer than min_bins (walking the circle bin by bin)
+    out = [int(v) for v in labels]
+    b = len(out)
+    air = [v == 0 for v in out]
+    if all(air) or not any(air):
+        return np.array(out, dtype=np.uint8)
+    ref = float(np.median([spread[k] for k in range(b) if air[k]]))
+    if ref > QUIET_NOISE * noise:
+        return np.array(out, dtype=np.uint8)
+    loud = [
+        air[k] and spread[k] > QUIET_CONTRAST * ref and spread[k] > QUIET_NOISE * noise
+        for k in range(b)
+    ]
+    changed = True
+    while changed:
+        changed = False
+        for k in range(b):
+            if loud[k] and out[k] == 0 and (out[k - 1] == 1 or out[(k + 1) % b] == 1):
+                out[k] = 1
+                changed = True
+    grown = [air[k] and out[k] == 1 for k in range(b)]
+    for k in range(b):
+        if grown[k] and not grown[k - 1]:  # a stretch starts here
+            n = 0
+            while grown[(k + n) % b] and n < b:
+                n += 1
+            if n <= min_bins:
+                for j in range(n):
+                    out[(k + j) % b] = 0
+    return np.array(out, dtype=np.uint8)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    labels=st.lists(st.integers(0, 1), min_size=8, max_size=40),
+    levels=st.lists(
+        st.sampled_from([0.01, 0.01, 0.02, 0.02, 0.05, 0.1, 0.3]), min_size=40, max_size=40
+    ),
+    min_bins=st.sampled_from([0.0, 1.0, 1.5, 3.0]),
+)
+def test_grow_into_loud_air_equals_a_literal_growth(
+    labels: list[int], levels: list[float], min_bins: float
+) -> None:
+    lab = np.array(labels, dtype=np.uint8)
+    spread = np.array(levels[: lab.size])
+    got = grow_into_loud_air(lab, spread, noise=0.02, min_bins=min_bins)
+    np.testing.assert_array_equal(got, _grow_oracle(lab, spread, 0.02, min_bins))

@@ -497,20 +497,20 @@ def grow_into_loud_air(
     if ref > QUIET_NOISE * noise:
         return out
     loud = air & (spread > QUIET_CONTRAST * ref) & (spread > QUIET_NOISE * noise)
-    grow = loud & ((np.roll(out, 1) == 1) | (np.roll(out, -1) == 1))
-    while grow.any():
-        out[grow] = 1
-        loud &= ~grow
-        grow = loud & ((np.roll(out, 1) == 1) | (np.roll(out, -1) == 1))
-    if min_bins > 0.0:
-        # (each grown stretch, circular: a stretch no longer than min_bins is undone)
-        grown = (out == 1) & air
-        shift = int(np.flatnonzero(~grown)[0])
-        rolled = np.roll(grown, -shift).view(np.int8)
-        edges = np.flatnonzero(np.diff(np.concatenate(([0], rolled, [0]))))
-        for start, stop in zip(edges[0::2].tolist(), edges[1::2].tolist(), strict=True):
-            if stop - start <= min_bins:
-                out[(np.arange(start, stop) + shift) % out.size] = 0
+    if not loud.any():
+        return out
+    # each circular run of loud bins (bounded by quiet air or by contact) that touches a
+    # contact bin at either end is grown whole, if longer than min_bins
+    b = out.size
+    shift = int(np.flatnonzero(~loud)[0])  # (not all loud: some bins are contact)
+    rolled = np.roll(loud, -shift).view(np.int8)
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], rolled, [0]))))
+    for start, stop in zip(edges[0::2].tolist(), edges[1::2].tolist(), strict=True):
+        if stop - start <= min_bins:
+            continue
+        before, after = (start + shift - 1) % b, (stop + shift) % b
+        if labels[before] == 1 or labels[after] == 1:
+            out[(np.arange(start, stop) + shift) % b] = 1
     return out
 
 
