@@ -97,7 +97,9 @@ probe 0.8702 / 0.8703 / 0.8704 (``docs/detection-log.md``, 2026-12-25, 02-03 UTC
 QUIET_NOISE = 2.0
 """... and if that spread is more than this many per-sample noise standard deviations
 (dimensionless): where the sensor noise dominates every bin's spread (current gain 0.1), the
-spread tells nothing. 1 and 2 select the same stretches on the benchmark suite. The air is
+spread tells nothing. 1 and 2 select the same quiet stretches on the benchmark suite; with the
+loud bins as well, 1 / 1.5 / 2 / 3 give its driving cases 0.9201 / 0.9209 / 0.9214 / 0.9212 at
+gain 1 and the probe 0.8703 / 0.8704 / 0.8703 / 0.8700. The air is
 quiet (:func:`grow_into_loud_air`) if its median spread is at most this many: a wheel whose
 air varies from visit to visit (a hopping gait: 3 to 8 deviations) shows load nowhere by its
 spread."""
