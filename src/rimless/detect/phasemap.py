@@ -690,7 +690,7 @@ class PhaseMap:
                     t,
                     th,
                     self._flat_run(slot, t, th),
-                    np.sqrt(np.maximum(np.array(self._var[slot]), 0.0)),
+                    self._visit_spread(slot),
                     min_bins=LOW_FLAT_FRACTION * self.bins,
                     noise=sigma,
                     forward=forward,
@@ -709,10 +709,7 @@ class PhaseMap:
             # bins one sample sweeps, which a sharp step at one angle fills at some visits
             # and not at others
             lab = grow_into_loud_air(
-                lab,
-                np.sqrt(np.maximum(np.array(self._var[slot]), 0.0)),
-                noise=sigma,
-                min_bins=self._sweep[i] + 1.0,
+                lab, self._visit_spread(slot), noise=sigma, min_bins=self._sweep[i] + 1.0
             )
             self._level[i] = level
             self._level_ok[i] = True
@@ -725,6 +722,12 @@ class PhaseMap:
         decisive = ((lab == 1) | (th <= AIR_FRACTION * a_t)).tolist()
         self._install(i, lab.tolist(), decisive, old, direction)
         self._known[i] = True
+
+    def _visit_spread(self, slot: int) -> np.ndarray:
+        # each bin's standard deviation of the current over its visits (template `slot`): the
+        # quiet air and the loud stances of quiet_flat_run_level and grow_into_loud_air
+        spread: np.ndarray = np.sqrt(np.maximum(np.array(self._var[slot]), 0.0))
+        return spread
 
     def _standard_error(
         self, i: int, slot: int, sigma: float

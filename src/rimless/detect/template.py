@@ -502,17 +502,14 @@ def grow_into_loud_air(
     if not loud.any():
         return out
     # each circular run of loud bins (bounded by quiet air or by contact) that touches a
-    # contact bin at either end is grown whole, if longer than min_bins
+    # contact bin at either end is grown whole, if longer than min_bins (loud is not all
+    # True: some bins are contact)
     b = out.size
-    shift = int(np.flatnonzero(~loud)[0])  # (not all loud: some bins are contact)
-    rolled = np.roll(loud, -shift).view(np.int8)
-    edges = np.flatnonzero(np.diff(np.concatenate(([0], rolled, [0]))))
-    for start, stop in zip(edges[0::2].tolist(), edges[1::2].tolist(), strict=True):
-        if stop - start <= min_bins:
+    for run in _circular_runs(loud):
+        if run.size <= min_bins:
             continue
-        before, after = (start + shift - 1) % b, (stop + shift) % b
-        if labels[before] == 1 or labels[after] == 1:
-            out[(np.arange(start, stop) + shift) % b] = 1
+        if labels[(run[0] - 1) % b] == 1 or labels[(run[-1] + 1) % b] == 1:
+            out[run] = 1
     return out
 
 
@@ -547,16 +544,25 @@ def flat_level_near(
 def _longest_run(mask: np.ndarray) -> np.ndarray | None:
     # the bins of the longest circular run of True in mask (None if there is none, or if all
     # are True: then there is no run, the whole circle is one level)
-    if not mask.any() or mask.all():
+    if mask.all():
         return None
+    runs = _circular_runs(mask)
+    return max(runs, key=len) if runs else None  # (the first of the longest)
+
+
+def _circular_runs(mask: np.ndarray) -> list[np.ndarray]:
+    # the bins of every maximal circular run of True in mask (not all True), each in the
+    # order of increasing bins across the wrap, the runs in that order from the first False
+    if not mask.any():
+        return []
     b = int(mask.size)
     shift = int(np.flatnonzero(~mask)[0])  # a run cannot wrap over this bin
     rolled = np.concatenate((mask[shift:], mask[:shift])).view(np.int8)
     edges = np.flatnonzero(np.diff(np.concatenate(([0], rolled, [0]))))
-    starts, stops = edges[0::2], edges[1::2]
-    k = int(np.argmax(stops - starts))
-    idx: np.ndarray = (np.arange(int(starts[k]), int(stops[k])) + shift) % b
-    return idx
+    return [
+        (np.arange(start, stop) + shift) % b
+        for start, stop in zip(edges[0::2].tolist(), edges[1::2].tolist(), strict=True)
+    ]
 
 
 def run_descends(
