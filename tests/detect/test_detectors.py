@@ -239,6 +239,8 @@ def test_calibration_toml_roundtrip(tmp_path: Path) -> None:
     cal = calibrate([REC], params=PARAMS).calibration
     path = tmp_path / "cal.toml"
     save_calibration(path, cal, force=False)
+    # readable by the others who use it, like every other output (not mkstemp's owner-only)
+    assert path.stat().st_mode & 0o777 == 0o644
     with pytest.raises(OutputExistsError):
         save_calibration(path, cal, force=False)
     back = load_calibration(path)

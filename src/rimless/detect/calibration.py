@@ -653,6 +653,9 @@ def save_calibration(
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
+        # (mkstemp creates the file owner-only; a calibration is shared like the other outputs,
+        # which rimless.report.html and rimless.analyze.campaign write 0o644 as well)
+        os.chmod(tmp, 0o644)
         os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
