@@ -296,6 +296,35 @@ def _no_growth(labels: np.ndarray, spread: np.ndarray, *, noise: float, min_bins
     return np.array(labels, dtype=np.uint8)
 
 
+def test_ours_does_not_publish_a_steep_touchdown_early_in_noise() -> None:
+    """A stance that rises steeply at touchdown (``0.05 sqrt(sin(pi u))`` A over 45 % of the
+    spoke period) in 0.05 A of sensor noise, the current gain 0.1 of the benchmark: the
+    gait-phase template is smoothed over many bins there, which spreads the step back over
+    half its window. Its touchdowns are published within a sample of the true ones or later
+    (median over the periods from the twentieth on, seeds 0-3: -1 to 0 samples), never
+    earlier: a touchdown edge moved back to where the smoothed template starts to rise
+    published them 3 to 5 samples early (``docs/detection-log.md``, 2026-12-25, 03:33-05:00
+    UTC)."""
+    params = load_params(None)
+    for seed in range(4):
+        pos, frac, _, speed = _periodic_wheel(40)
+        rng = np.random.default_rng(seed)
+        stance = (frac >= 0.3) & (frac < 0.75)
+        u = np.clip((frac - 0.3) / 0.45, 0.0, 1.0)
+        cur = 0.05 * np.where(stance, np.sqrt(np.sin(np.pi * u)), 0.0)
+        cur = cur + rng.normal(0.0, 0.05, pos.size)
+        z = OursCore(params, ["01"], delta_s=0.01).process(_one_wheel(cur, pos, speed))
+        got = z.contact[:, 0].astype(bool)
+        true_on = np.flatnonzero(stance[1:] & ~stance[:-1]) + 1
+        our_on = np.flatnonzero(got[1:] & ~got[:-1]) + 1
+        lags = []
+        for t0 in true_on[true_on > 20 * _SPC]:
+            near = our_on[(our_on >= t0 - 10) & (our_on <= t0 + 30)]
+            assert near.size, (seed, t0)  # every touchdown is found
+            lags.append(int(near[0] - t0))
+        assert np.median(lags) >= -1, (seed, lags)
+
+
 def test_ours_lets_a_wheel_lifted_after_driving_go_off_its_gait() -> None:
     """A tripod driven for 8 s whose wheels then spin in the air (the current replaced by its
     air level): from 2 s after the lift no wheel is published in contact (seeds 5-7: none from
