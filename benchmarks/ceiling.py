@@ -47,7 +47,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -58,6 +57,7 @@ from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, SUITE, Pooled, simulate_runs
 from rimless.bench.report import json_ready
 from rimless.errors import RimlessError
+from rimless.evaluate import truth_phase_map
 from rimless.io.atomic import atomic_write, check_writable
 from rimless.recording import Recording
 
@@ -80,18 +80,6 @@ SPEED_WINDOW = 63
 velocity command (about a spoke period of a three-spoke wheel at 3 rad/s)."""
 TREES = 200
 """Boosting rounds (LightGBM, 31 leaves, learning rate 0.1)."""
-
-
-def truth_map(
-    position_rad: np.ndarray, truth: np.ndarray, observable: np.ndarray, spoke_count: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per-sample bin of the spoke period and contact fraction of the ground truth per bin."""
-    period = 2.0 * math.pi / spoke_count
-    bins = np.floor(np.mod(position_rad, period) / period * MAP_BINS).astype(np.int64)
-    bins = np.minimum(bins, MAP_BINS - 1)
-    counts = np.bincount(bins[observable], minlength=MAP_BINS)
-    hits = np.bincount(bins[observable], truth[observable].astype(float), minlength=MAP_BINS)
-    return bins, hits / np.maximum(counts, 1)
 
 
 def scaled_current(rec: Recording, motor_id: str) -> np.ndarray:
@@ -173,7 +161,9 @@ def wheel_features(
     deviation = speed_deviation(rec, motor_id, causal=causal)
     speed_columns = np.column_stack(_signal_columns(deviation, causal=causal))
     truth = np.asarray(rec.ground_truth_contact[motor_id]).astype(bool)
-    bins, frac = truth_map(trace.position_rad, truth, obs, spoke_count)
+    bins, frac = truth_phase_map(
+        trace.position_rad, truth, obs, spoke_count=spoke_count, bins=MAP_BINS
+    )
     phase = np.column_stack([frac[(bins + v) % MAP_BINS] for v in (0, *MAP_NEIGHBOURS)])
     return current, speed_columns, phase
 

@@ -37,17 +37,21 @@ replaces a module constant in every worker before detecting (a literal, read by
     python benchmarks/devloop.py score benchmark --cache /tmp/rimless-dev \\
         --set rimless.detect.template.RAMP_HALF_FRACTION=0.5 --against base.json
     python benchmarks/devloop.py layers benchmark --cache /tmp/rimless-dev
+    python benchmarks/devloop.py truthmap benchmark --cache /tmp/rimless-dev
 
 ``score`` prints one line per gain (accuracy, F1, touchdown recall, false touchdowns per true
 one, latency median / p95 in ms); ``--per-run FILE`` writes every run's own figures as JSON and
 ``--against FILE`` prints the runs whose figures differ from such a file. ``layers`` splits
 our detector's online errors by the layer that published each decision (machine, map,
-warm-up) and counts those in reversed motion (:func:`layer_errors`). ``--perturb NAME``
-detects and scores every run perturbed by one of the benchmark's robustness perturbations
-(:data:`rimless.bench.robustness.PERTURBATIONS`, e.g. ``offset-0.3A``), drawn from the run's
-own seed. ``simulate --rate HZ`` simulates the motion controllers sampling at another rate than
-the simulator's 100 Hz (:meth:`rimless.sim.config.Integration.at_rate`), into a cache of its
-own: a cache holds one rate (``devloop.json`` in it). Simulating the four suites takes about
+warm-up) and counts those in reversed motion (:func:`layer_errors`). ``truthmap`` sets the
+samples our gait-phase map publishes against the truth's own map of each run
+(:func:`truth_map_errors`: how much better a map could decide from the angle alone).
+``--perturb NAME`` detects and scores every run perturbed by one of the benchmark's
+robustness perturbations (:data:`rimless.bench.robustness.PERTURBATIONS`, e.g.
+``offset-0.3A``), drawn from the run's own seed. ``simulate --rate HZ`` simulates the motion
+controllers sampling at another rate than the simulator's 100 Hz
+(:meth:`rimless.sim.config.Integration.at_rate`), into a cache of its own: a cache holds one
+rate (``devloop.json`` in it). Simulating the four suites takes about
 30 s on 2 cores (``--jobs``), scoring one about 20-35 s.
 """
 
@@ -70,9 +74,10 @@ import numpy as np
 from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, Pooled
 from rimless.bench.robustness import PERTURBATIONS, Perturbation
 from rimless.detect import detect
-from rimless.detect.ours import LAYER_HELD
+from rimless.detect.ours import LAYER_HELD, LAYER_MAP
 from rimless.detect.ours import LAYER_NAMES as OURS_LAYER_NAMES
 from rimless.errors import RimlessError
+from rimless.evaluate import truth_phase_labels
 from rimless.io import read_recording, write_recording
 from rimless.io.atomic import atomic_write, check_writable
 from rimless.params import load_params
@@ -413,14 +418,116 @@ def layer_errors(
     per gain key (as :func:`score_suite` pools them) and publishing layer: an integer array,
     a row per :data:`LAYER_NAMES` and a last one for the reversed motion
     (:data:`REVERSED_MIN_SPEED_RAD_S`), a column per :data:`COUNT_COLUMNS`."""
+    return _pooled_counts(
+        _layer_counts,
+        name,
+        cache=cache,
+        settings=settings,
+        jobs=jobs,
+        probe_seed=probe_seed,
+        perturbation=perturbation,
+    )
+
+
+def _pooled_counts(
+    counter: Callable[[tuple[SimSpec, str, tuple[tuple[str, str, Any], ...], str | None]], Any],
+    name: str,
+    *,
+    cache: Path,
+    settings: Sequence[tuple[str, str, Any]],
+    jobs: int,
+    probe_seed: int,
+    perturbation: str | None,
+) -> dict[str, Any]:
+    # counter's integer array of every cached run of suite `name`, summed per gain key
     specs = _cached_runs(name, cache=cache, probe_seed=probe_seed, perturbation=perturbation)
     work = [(s, str(_path(cache, name, s)), tuple(settings), perturbation) for s in specs]
     pooled: dict[str, Any] = {}
-    for spec, counts in zip(specs, _map(_layer_counts, work, jobs=jobs), strict=True):
+    for spec, counts in zip(specs, _map(counter, work, jobs=jobs), strict=True):
         gain_key = _gain_key(name, spec)
         assert gain_key is not None  # (_cached_runs: scored runs only)
         pooled[gain_key] = pooled.get(gain_key, 0) + counts
     return pooled
+
+
+TRUTH_MAP_COLUMNS = (
+    "samples",
+    "map published",
+    "ours right where the map published",
+    "truth's map right where the map published",
+    "ours right",
+    "truth's map right",
+)
+"""The counts of :func:`truth_map_errors`."""
+
+
+def _truth_map_counts(
+    job: tuple[SimSpec, str, tuple[tuple[str, str, Any], ...], str | None],
+) -> Any:
+    spec, path, settings, perturbation = job
+    apply_settings(settings)
+    rec = _recording(path, spec, perturbation)
+    params = spec.params(load_params())
+    res = detect(rec, method="ours", online=True, params=params)
+    counts = np.zeros(len(TRUTH_MAP_COLUMNS), dtype=np.int64)
+    for m in rec.motor_ids:
+        if m not in rec.ground_truth_contact:
+            continue
+        truth = np.asarray(rec.ground_truth_contact[m], dtype=bool)
+        scored = rec.observable(m)
+        got = np.asarray(res.contact[m], dtype=bool)
+        layer = res.traces[m].layer
+        assert layer is not None  # (ours)
+        hindsight = truth_phase_labels(
+            rec.motors[m].position_rad, truth, scored, spoke_count=params.geometry.spoke_count
+        )
+        mapped = scored & (layer == LAYER_MAP)
+        counts += [
+            scored.sum(),
+            mapped.sum(),
+            (mapped & (got == truth)).sum(),
+            (mapped & (hindsight == truth)).sum(),
+            (scored & (got == truth)).sum(),
+            (scored & (hindsight == truth)).sum(),
+        ]
+    return counts
+
+
+def truth_map_errors(
+    name: str,
+    *,
+    cache: Path,
+    settings: Sequence[tuple[str, str, Any]] = (),
+    jobs: int = 2,
+    probe_seed: int = PROBE_SEED,
+    perturbation: str | None = None,
+) -> dict[str, Any]:
+    """Our gait-phase map against the truth's own (:func:`rimless.evaluate.truth_phase_labels`:
+    each wheel's contact fraction per bin of the spoke period over the whole run, the best that
+    deciding from the angle alone can do): our detector online on every cached run of suite
+    ``name``, counted per gain key as :func:`score_suite` pools them, a column per
+    :data:`TRUTH_MAP_COLUMNS`. Where ours' map loses to the truth's on the samples it
+    publishes, its labels are what to mend; where both lose, the gait is not periodic."""
+    return _pooled_counts(
+        _truth_map_counts,
+        name,
+        cache=cache,
+        settings=settings,
+        jobs=jobs,
+        probe_seed=probe_seed,
+        perturbation=perturbation,
+    )
+
+
+def truth_map_line(label: str, counts: Any) -> str:
+    """:func:`truth_map_errors`' counts of one gain key as text."""
+    n, mapped, ours_m, truth_m, ours, truth = (int(v) for v in counts)
+    return (
+        f"{label}: {n} scored samples; the map publishes {100.0 * mapped / max(n, 1):.1f} %: "
+        f"ours {ours_m / max(mapped, 1):.4f} there, "
+        f"the truth's map {truth_m / max(mapped, 1):.4f}; "
+        f"all samples: ours {ours / max(n, 1):.4f}, the truth's map {truth / max(n, 1):.4f}"
+    )
 
 
 def layer_lines(label: str, counts: Any) -> list[str]:
@@ -491,7 +598,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     layers.add_argument("suite", choices=SUITES)
     layers.add_argument("--set", dest="settings", action="append", default=[], metavar="M.NAME=V")
     layers.add_argument("--perturb", choices=PERTURBATION_NAMES, help="a robustness perturbation")
-    for p in (sim, score, layers):
+    tmap = sub.add_parser(
+        "truthmap", help="our gait-phase map's decisions against the truth's own map"
+    )
+    tmap.add_argument("suite", choices=SUITES)
+    tmap.add_argument("--set", dest="settings", action="append", default=[], metavar="M.NAME=V")
+    tmap.add_argument("--perturb", choices=PERTURBATION_NAMES, help="a robustness perturbation")
+    for p in (sim, score, layers, tmap):
         p.add_argument("--cache", type=Path, required=True, help="directory of the recordings")
         p.add_argument("--jobs", type=int, default=2)
         p.add_argument("--probe-seed", type=int, default=PROBE_SEED)
@@ -510,6 +623,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         settings = [parse_setting(s) for s in args.settings]
         apply_settings(settings)  # (fails here, not in a worker, on a constant that is not there)
         perturbed = f" ({args.perturb})" if args.perturb else ""
+        if args.command == "truthmap":
+            pooled = truth_map_errors(
+                args.suite,
+                cache=args.cache,
+                settings=settings,
+                jobs=args.jobs,
+                probe_seed=args.probe_seed,
+                perturbation=args.perturb,
+            )
+            for gain_key, counts in sorted(pooled.items()):
+                print(
+                    truth_map_line(f"{args.suite}{perturbed} ours/online gain {gain_key}", counts)
+                )
+            return 0
         if args.command == "layers":
             pooled = layer_errors(
                 args.suite,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from types import ModuleType
 
 import numpy as np
@@ -23,19 +22,6 @@ def test_shifted_repeats_the_ends(ceiling: ModuleType) -> None:
     got = ceiling._shifted(np.arange(5.0), [-1, 0, 2])
     want = np.array([[0, 0, 2], [0, 1, 3], [1, 2, 4], [2, 3, 4], [3, 4, 4]], dtype=float)
     np.testing.assert_array_equal(got, want)
-
-
-def test_truth_map_recovers_a_pattern_of_the_spoke_angle(ceiling: ModuleType) -> None:
-    spokes = 3
-    period = 2 * math.pi / spokes
-    position = np.linspace(0.0, 20 * period, 20_000, endpoint=False) + 5.0
-    truth = (np.mod(position, period) < 0.4 * period).astype(np.uint8)
-    bins, frac = ceiling.truth_map(position, truth, np.ones(truth.size, dtype=bool), spokes)
-    decided = frac[bins] > 0.5
-    edge = int(0.4 * ceiling.MAP_BINS)  # the one bin the pattern's edge falls in
-    np.testing.assert_array_equal(frac[:edge], 1.0)
-    np.testing.assert_array_equal(frac[edge + 1 :], 0.0)
-    assert np.mean(decided == truth.astype(bool)) > 0.995
 
 
 def test_scaled_current_does_not_see_gain_or_offset(ceiling: ModuleType) -> None:

@@ -242,3 +242,30 @@ def test_perturbed_runs_are_detected_and_scored_perturbed(
     assert scores.pooled["own"]["accuracy"] == want["accuracy"]
     with pytest.raises(RimlessError, match="--perturb: must be one of"):
         devloop.score_suite("generalization", cache=tmp_path, jobs=1, perturbation="hail")
+
+
+def test_truth_map_errors_count_the_scored_samples_of_the_scores(
+    devloop: ModuleType,
+    monkeypatch: pytest.MonkeyPatch,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """Ours' right decisions over the scored samples are the pooled accuracy; the truth's map
+    is at least as right as always saying the majority state; the map's share is a part."""
+    monkeypatch.setattr(devloop, "suite_runs", _tiny_runs)
+    assert devloop.main(["simulate", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
+    scores = devloop.score_suite("benchmark", cache=tmp_path, jobs=1)
+    counts = devloop.truth_map_errors("benchmark", cache=tmp_path, jobs=1)
+    assert sorted(counts) == sorted(scores.pooled) == ["0.1", "1"]
+    for gain_key, got in counts.items():
+        n, mapped, ours_m, truth_m, ours, truth = (int(v) for v in got)
+        want = scores.pooled[gain_key]
+        assert n == want["n_samples"]
+        assert ours == round(want["accuracy"] * n)
+        assert 0 <= ours_m <= mapped <= n
+        assert truth_m <= mapped
+        assert truth >= 0.5 * n
+    assert devloop.main(["truthmap", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "benchmark ours/online gain 1: " in out
+    assert "the truth's map" in out

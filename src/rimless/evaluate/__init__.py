@@ -16,11 +16,13 @@ from rimless.evaluate.probability import (
     ReliabilityBin,
     probability_scores,
 )
+from rimless.evaluate.truthmap import TRUTH_MAP_BINS, truth_phase_labels, truth_phase_map
 
 __all__ = [
     "DEFAULT_MATCH_WINDOW_S",
     "DEFAULT_MIN_AIR_S",
     "LOG_LOSS_EPS",
+    "TRUTH_MAP_BINS",
     "ContactMetrics",
     "Evaluation",
     "ProbabilityScores",
@@ -30,4 +32,6 @@ __all__ = [
     "match_touchdowns",
     "probability_scores",
     "touchdown_onsets",
+    "truth_phase_labels",
+    "truth_phase_map",
 ]
