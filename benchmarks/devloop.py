@@ -67,13 +67,13 @@ import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypeAlias, TypeVar
 
 import numpy as np
 
 from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, Pooled
 from rimless.bench.robustness import PERTURBATIONS, Perturbation
-from rimless.detect import detect
+from rimless.detect import DetectionResult, detect
 from rimless.detect.ours import LAYER_HELD, LAYER_MAP
 from rimless.detect.ours import LAYER_NAMES as OURS_LAYER_NAMES
 from rimless.errors import RimlessError
@@ -377,11 +377,21 @@ COUNT_COLUMNS = ("samples", "wrong", "contact in the air", "air in contact")
 """The columns of :func:`layer_errors`."""
 
 
-def _layer_counts(job: tuple[SimSpec, str, tuple[tuple[str, str, Any], ...], str | None]) -> Any:
+_CountJob: TypeAlias = tuple[SimSpec, str, tuple[tuple[str, str, Any], ...], str | None]
+"""A run to count our detector's decisions of: its spec, cached path, settings, perturbation."""
+
+
+def _ours_online(job: _CountJob) -> tuple[SimSpec, Recording, DetectionResult]:
+    # one cached run (perturbed as asked) and our detector's online result on it, the settings
+    # applied in this worker
     spec, path, settings, perturbation = job
     apply_settings(settings)
     rec = _recording(path, spec, perturbation)
-    res = detect(rec, method="ours", online=True, params=spec.params(load_params()))
+    return spec, rec, detect(rec, method="ours", online=True, params=spec.params(load_params()))
+
+
+def _layer_counts(job: _CountJob) -> Any:
+    _, rec, res = _ours_online(job)
     counts = np.zeros((len(LAYER_NAMES) + 1, len(COUNT_COLUMNS)), dtype=np.int64)
     for m in rec.motor_ids:
         if m not in rec.ground_truth_contact:
@@ -430,7 +440,7 @@ def layer_errors(
 
 
 def _pooled_counts(
-    counter: Callable[[tuple[SimSpec, str, tuple[tuple[str, str, Any], ...], str | None]], Any],
+    counter: Callable[[_CountJob], Any],
     name: str,
     *,
     cache: Path,
@@ -461,14 +471,9 @@ TRUTH_MAP_COLUMNS = (
 """The counts of :func:`truth_map_errors`."""
 
 
-def _truth_map_counts(
-    job: tuple[SimSpec, str, tuple[tuple[str, str, Any], ...], str | None],
-) -> Any:
-    spec, path, settings, perturbation = job
-    apply_settings(settings)
-    rec = _recording(path, spec, perturbation)
-    params = spec.params(load_params())
-    res = detect(rec, method="ours", online=True, params=params)
+def _truth_map_counts(job: _CountJob) -> Any:
+    spec, rec, res = _ours_online(job)
+    spokes = spec.params(load_params()).geometry.spoke_count
     counts = np.zeros(len(TRUTH_MAP_COLUMNS), dtype=np.int64)
     for m in rec.motor_ids:
         if m not in rec.ground_truth_contact:
@@ -479,7 +484,7 @@ def _truth_map_counts(
         layer = res.traces[m].layer
         assert layer is not None  # (ours)
         hindsight = truth_phase_labels(
-            rec.motors[m].position_rad, truth, scored, spoke_count=params.geometry.spoke_count
+            rec.motors[m].position_rad, truth, scored, spoke_count=spokes
         )
         mapped = scored & (layer == LAYER_MAP)
         counts += [
@@ -519,15 +524,15 @@ def truth_map_errors(
     )
 
 
-def truth_map_line(label: str, counts: Any) -> str:
-    """:func:`truth_map_errors`' counts of one gain key as text."""
+def truth_map_lines(label: str, counts: Any) -> list[str]:
+    """:func:`truth_map_errors`' counts of one gain key as text (one line)."""
     n, mapped, ours_m, truth_m, ours, truth = (int(v) for v in counts)
-    return (
+    return [
         f"{label}: {n} scored samples; the map publishes {100.0 * mapped / max(n, 1):.1f} %: "
         f"ours {ours_m / max(mapped, 1):.4f} there, "
         f"the truth's map {truth_m / max(mapped, 1):.4f}; "
         f"all samples: ours {ours / max(n, 1):.4f}, the truth's map {truth / max(n, 1):.4f}"
-    )
+    ]
 
 
 def layer_lines(label: str, counts: Any) -> list[str]:
@@ -592,19 +597,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     score.add_argument("--per-run", type=Path, help="write every run's figures (JSON)")
     score.add_argument("--against", type=Path, help="print the runs that differ from this file")
     score.add_argument("--force", action="store_true", help="overwrite the --per-run file")
-    layers = sub.add_parser(
-        "layers", help="our detector's errors per publishing layer and in reversed motion"
-    )
-    layers.add_argument("suite", choices=SUITES)
-    layers.add_argument("--set", dest="settings", action="append", default=[], metavar="M.NAME=V")
-    layers.add_argument("--perturb", choices=PERTURBATION_NAMES, help="a robustness perturbation")
-    tmap = sub.add_parser(
-        "truthmap", help="our gait-phase map's decisions against the truth's own map"
-    )
-    tmap.add_argument("suite", choices=SUITES)
-    tmap.add_argument("--set", dest="settings", action="append", default=[], metavar="M.NAME=V")
-    tmap.add_argument("--perturb", choices=PERTURBATION_NAMES, help="a robustness perturbation")
-    for p in (sim, score, layers, tmap):
+    counters = []
+    for command, helptext in (
+        ("layers", "our detector's errors per publishing layer and in reversed motion"),
+        ("truthmap", "our gait-phase map's decisions against the truth's own map"),
+    ):
+        counter = sub.add_parser(command, help=helptext)
+        counter.add_argument("suite", choices=SUITES)
+        counter.add_argument(
+            "--set", dest="settings", action="append", default=[], metavar="M.NAME=V"
+        )
+        counter.add_argument(
+            "--perturb", choices=PERTURBATION_NAMES, help="a robustness perturbation"
+        )
+        counters.append(counter)
+    for p in (sim, score, *counters):
         p.add_argument("--cache", type=Path, required=True, help="directory of the recordings")
         p.add_argument("--jobs", type=int, default=2)
         p.add_argument("--probe-seed", type=int, default=PROBE_SEED)
@@ -623,22 +630,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         settings = [parse_setting(s) for s in args.settings]
         apply_settings(settings)  # (fails here, not in a worker, on a constant that is not there)
         perturbed = f" ({args.perturb})" if args.perturb else ""
-        if args.command == "truthmap":
-            pooled = truth_map_errors(
-                args.suite,
-                cache=args.cache,
-                settings=settings,
-                jobs=args.jobs,
-                probe_seed=args.probe_seed,
-                perturbation=args.perturb,
+        if args.command in ("layers", "truthmap"):
+            count, lines_of = (
+                (layer_errors, layer_lines)
+                if args.command == "layers"
+                else (truth_map_errors, truth_map_lines)
             )
-            for gain_key, counts in sorted(pooled.items()):
-                print(
-                    truth_map_line(f"{args.suite}{perturbed} ours/online gain {gain_key}", counts)
-                )
-            return 0
-        if args.command == "layers":
-            pooled = layer_errors(
+            pooled = count(
                 args.suite,
                 cache=args.cache,
                 settings=settings,
@@ -648,7 +646,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             )
             for gain_key, counts in sorted(pooled.items()):
                 label = f"{args.suite}{perturbed} ours/online gain {gain_key}"
-                print("\n".join(layer_lines(label, counts)))
+                print("\n".join(lines_of(label, counts)))
             return 0
         if args.per_run is not None:
             check_writable(args.per_run, force=args.force)  # (before the work, not after)
