@@ -190,6 +190,18 @@ def test_disabled_drive_holds_its_decision() -> None:
     np.testing.assert_array_equal(out.contact[200:300], np.repeat(out.contact[199:200], 100, 0))
 
 
+def test_disabled_drive_before_its_first_sample_publishes_the_start_prior() -> None:
+    # drives powered up late: before a wheel's first enabled sample nothing has been decided,
+    # and what is published is the warm-up's start prior (contact), as at that first sample
+    en = BLOCK.enabled.copy()
+    en[:50] = False
+    block = StreamInput(BLOCK.current_a, BLOCK.position_rad, BLOCK.velocity_rad_s, en)
+    out = _ours().process(block)
+    np.testing.assert_array_equal(out.contact[:51], 1)
+    np.testing.assert_array_equal(out.probability[:50], np.repeat(out.probability[50:51], 50, 0))
+    assert np.all(out.probability[:50] > 0.5)
+
+
 def test_ours_state_machine_known_answer() -> None:
     # one wheel, n = 3, 1 rad/s, noise-free air level 0.1 A: one spoke period of warm-up over a
     # tripod-like pattern, then: air, touchdown step to +1, fall through 0 to -0.6, liftoff step

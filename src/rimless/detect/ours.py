@@ -388,8 +388,10 @@ class OursCore:
         self.pos_prev = [0.0] * m
         self.cur_prev = [0.0] * m
         self.map = PhaseMap(m, n, crossing_margin=CROSSING_MARGIN)
-        self.z_pub = [0] * m
-        self.p_pub = [LAYER_ERROR["warm-up"]] * m  # (z_pub starts at 0)
+        # published while a drive is disabled before its first enabled sample: the warm-up's
+        # start prior (a rover at power-up stands on its wheels), as it publishes once enabled
+        self.z_pub = [1] * m
+        self.p_pub = [1.0 - LAYER_ERROR["warm-up"]] * m
         self.z_warm = [1] * m
         self.warm_in = [0.0] * m
         self.warm_last = [0.0] * m  # sign of the last provisional excursion out of the band
