@@ -48,7 +48,9 @@ samples our gait-phase map publishes against the truth's own map of each run
 (:func:`truth_map_errors`: how much better a map could decide from the angle alone).
 ``--perturb NAME`` detects and scores every run perturbed by one of the benchmark's
 robustness perturbations (:data:`rimless.bench.robustness.PERTURBATIONS`, e.g.
-``offset-0.3A``), drawn from the run's own seed. ``simulate --rate HZ`` simulates the motion
+``offset-0.3A``), drawn from the run's own seed; ``--perturb inertia-oracle`` scores the runs
+with the drive chain's inertia current removed at the true current gain (:func:`inertia_oracle`,
+a what-if of the log's entry of 2026-12-25, 05:00 UTC). ``simulate --rate HZ`` simulates the motion
 controllers sampling at another rate than the simulator's 100 Hz
 (:meth:`rimless.sim.config.Integration.at_rate`), into a cache of its own: a cache holds one
 rate (``devloop.json`` in it). Simulating the four suites takes about
@@ -72,7 +74,7 @@ from typing import Any, TypeAlias, TypeVar
 import numpy as np
 
 from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, Pooled
-from rimless.bench.robustness import PERTURBATIONS, Perturbation
+from rimless.bench.robustness import PERTURBATIONS
 from rimless.detect import DetectionResult, detect
 from rimless.detect.ours import LAYER_HELD, LAYER_MAP
 from rimless.detect.ours import LAYER_NAMES as OURS_LAYER_NAMES
@@ -80,6 +82,7 @@ from rimless.errors import RimlessError
 from rimless.evaluate import truth_phase_labels
 from rimless.io import read_recording, write_recording
 from rimless.io.atomic import atomic_write, check_writable
+from rimless.model.drive import inertia_at_motor_kg_m2
 from rimless.params import load_params
 from rimless.recording import Recording
 from rimless.sim import SimSpec, suite
@@ -272,13 +275,49 @@ def apply_settings(settings: Sequence[tuple[str, str, Any]]) -> None:
         setattr(mod, name, value)
 
 
-def _perturbation(name: str) -> Perturbation:
+def inertia_oracle(rec: Recording, spec: SimSpec) -> Recording:
+    """The recording with each wheel's current less its drive chain's inertia current, an
+    oracle for the development log (``--perturb inertia-oracle``), not a detector's input.
+
+    The inertia current is ``g k (w[k] - w[k-1]) / dt``: ``k`` the model's inertia at the motor
+    (:func:`rimless.model.drive.inertia_at_motor_kg_m2`, kg m^2) times the gear ratio over the
+    torque constant, A s^2/rad at the wheel, of the run's own parameters; ``dt`` the nominal
+    sample period, s; ``g`` the wheel's true current gain (the simulator's
+    ``ground_truth_current_gain_<id>`` attr, which no rover reports: a detector would have to
+    estimate it). The speed's backward difference, so that sample ``k`` needs nothing after
+    it. What remains is the motor torque less ``J dw/dt``, the external torque of the momentum
+    observer (Haddadin et al. 2017) plus friction.
+    """
+    params = spec.params(load_params())
+    drive = params.drive
+    k = inertia_at_motor_kg_m2(params) * drive.gear_ratio / drive.torque_constant_nm_per_a
+    dt = 1.0 / rec.sample_rate_hz
+    motors = {}
+    for m, trace in rec.motors.items():
+        gain = rec.attrs.get(f"ground_truth_current_gain_{m}")
+        if not isinstance(gain, float):
+            raise RimlessError(f"{rec.source}: no ground_truth_current_gain_{m} (not simulated?)")
+        w = np.asarray(trace.velocity_rad_s, dtype=np.float64)
+        acceleration = np.diff(w, prepend=w[:1]) / dt
+        current = np.asarray(trace.current_a, dtype=np.float64) - gain * k * acceleration
+        motors[m] = dataclasses.replace(trace, current_a=current)
+    return dataclasses.replace(rec, motors=motors)
+
+
+DEV_PERTURBATIONS: dict[str, Callable[[Recording, SimSpec], Recording]] = {
+    "inertia-oracle": inertia_oracle
+}
+"""``--perturb`` names of this script's own what-ifs, beside the benchmark's perturbations."""
+
+
+def _perturbation(name: str) -> Callable[[Recording, SimSpec], Recording]:
+    if name in DEV_PERTURBATIONS:
+        return DEV_PERTURBATIONS[name]
     pert = next((p for p in PERTURBATIONS if p.name == name), None)
     if pert is None:
-        raise RimlessError(
-            f"--perturb: must be one of {', '.join(PERTURBATION_NAMES)}, got {name!r}"
-        )
-    return pert
+        names = ", ".join((*PERTURBATION_NAMES, *DEV_PERTURBATIONS))
+        raise RimlessError(f"--perturb: must be one of {names}, got {name!r}")
+    return lambda rec, spec: pert.apply(rec, spec.current_gain, spec.seed)
 
 
 def _recording(path: Path | str, spec: SimSpec, perturbation: str | None) -> Recording:
@@ -286,7 +325,7 @@ def _recording(path: Path | str, spec: SimSpec, perturbation: str | None) -> Rec
     rec = read_recording(path)
     if perturbation is None:
         return rec
-    return _perturbation(perturbation).apply(rec, spec.current_gain, spec.seed)
+    return _perturbation(perturbation)(rec, spec)
 
 
 def _cached_runs(
@@ -592,7 +631,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     score.add_argument("--offline", action="store_true", help="the offline form (default online)")
     score.add_argument("--set", dest="settings", action="append", default=[], metavar="M.NAME=V")
     score.add_argument(
-        "--perturb", choices=PERTURBATION_NAMES, help="a robustness perturbation of every run"
+        "--perturb",
+        choices=(*PERTURBATION_NAMES, *DEV_PERTURBATIONS),
+        help="a robustness perturbation of every run, or inertia-oracle",
     )
     score.add_argument("--per-run", type=Path, help="write every run's figures (JSON)")
     score.add_argument("--against", type=Path, help="print the runs that differ from this file")
@@ -608,7 +649,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             "--set", dest="settings", action="append", default=[], metavar="M.NAME=V"
         )
         counter.add_argument(
-            "--perturb", choices=PERTURBATION_NAMES, help="a robustness perturbation"
+            "--perturb",
+            choices=(*PERTURBATION_NAMES, *DEV_PERTURBATIONS),
+            help="a robustness perturbation, or inertia-oracle",
         )
         counters.append(counter)
     for p in (sim, score, *counters):

@@ -269,3 +269,31 @@ def test_truth_map_errors_count_the_scored_samples_of_the_scores(
     out = capsys.readouterr().out
     assert "benchmark ours/online gain 1: " in out
     assert "the truth's map" in out
+
+
+def test_inertia_oracle_removes_the_drive_chains_inertia_current(devloop: ModuleType) -> None:
+    """``--perturb inertia-oracle``: each wheel's current less ``g k dw/dt`` (backward
+    difference, the wheel's true gain ``g`` from the simulator's attrs), nothing else changed;
+    a recording without the true gain is refused by name."""
+    import numpy as np
+
+    from rimless.model.drive import inertia_at_motor_kg_m2
+    from rimless.recording import MotorTrace
+
+    (spec,) = _tiny_runs("generalization")
+    t = np.arange(6, dtype=np.float64) * 0.01
+    w = np.array([1.0, 1.0, 1.5, 1.25, 1.25, 2.0])
+    current = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
+    trace = MotorTrace(current, np.cumsum(w) * 0.01, w)
+    rec = Recording(
+        t, 100.0, {"01": trace}, attrs={"ground_truth_current_gain_01": 0.5}, source="r.h5"
+    )
+    params = spec.params(load_params(None))
+    k = inertia_at_motor_kg_m2(params) * params.drive.gear_ratio
+    k /= params.drive.torque_constant_nm_per_a
+    out = devloop.inertia_oracle(rec, spec)
+    want = current - 0.5 * k * np.array([0.0, 0.0, 50.0, -25.0, 0.0, 75.0])
+    np.testing.assert_allclose(out.motors["01"].current_a, want, rtol=1e-12)
+    np.testing.assert_array_equal(out.motors["01"].velocity_rad_s, w)
+    with pytest.raises(RimlessError, match=r"r\.h5: no ground_truth_current_gain_01"):
+        devloop.inertia_oracle(dataclasses.replace(rec, attrs={}), spec)
