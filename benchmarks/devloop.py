@@ -69,7 +69,7 @@ import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any, TypeAlias, TypeVar
+from typing import Any, NamedTuple, TypeAlias, TypeVar
 
 import numpy as np
 
@@ -84,7 +84,7 @@ from rimless.io import read_recording, write_recording
 from rimless.io.atomic import atomic_write, check_writable
 from rimless.model.drive import inertia_at_motor_kg_m2
 from rimless.params import load_params
-from rimless.recording import Recording
+from rimless.recording import MotorTrace, Recording
 from rimless.sim import SimSpec, suite
 from rimless.sim.config import Compliance, DriveTuning, Integration
 
@@ -429,18 +429,42 @@ def _ours_online(job: _CountJob) -> tuple[SimSpec, Recording, DetectionResult]:
     return spec, rec, detect(rec, method="ours", online=True, params=spec.params(load_params()))
 
 
-def _layer_counts(job: _CountJob) -> Any:
-    _, rec, res = _ours_online(job)
-    counts = np.zeros((len(LAYER_NAMES) + 1, len(COUNT_COLUMNS)), dtype=np.int64)
+class _Wheel(NamedTuple):
+    # one wheel of a run our detector decided online: the trace, the truth, the scored samples,
+    # the published decisions and the layer that published each
+    trace: MotorTrace
+    truth: np.ndarray
+    scored: np.ndarray
+    got: np.ndarray
+    layer: np.ndarray
+
+
+def _ours_wheels(job: _CountJob) -> tuple[SimSpec, list[_Wheel]]:
+    # _ours_online's run, and each of its wheels that has a ground truth
+    spec, rec, res = _ours_online(job)
+    wheels = []
     for m in rec.motor_ids:
         if m not in rec.ground_truth_contact:
             continue
-        truth = np.asarray(rec.ground_truth_contact[m], dtype=bool)
-        scored = rec.observable(m)
-        got = np.asarray(res.contact[m], dtype=bool)
         layer = res.traces[m].layer
         assert layer is not None  # (ours)
-        vel = rec.motors[m].velocity_rad_s
+        wheels.append(
+            _Wheel(
+                rec.motors[m],
+                np.asarray(rec.ground_truth_contact[m], dtype=bool),
+                rec.observable(m),
+                np.asarray(res.contact[m], dtype=bool),
+                layer,
+            )
+        )
+    return spec, wheels
+
+
+def _layer_counts(job: _CountJob) -> Any:
+    _, wheels = _ours_wheels(job)
+    counts = np.zeros((len(LAYER_NAMES) + 1, len(COUNT_COLUMNS)), dtype=np.int64)
+    for trace, truth, scored, got, layer in wheels:
+        vel = trace.velocity_rad_s
         usual = np.sign(np.median(vel[scored])) if scored.any() else 0.0
         reversed_ = scored & (np.sign(vel) == -usual) & (np.abs(vel) > REVERSED_MIN_SPEED_RAD_S)
         rows = [scored & (layer == k) for k in range(len(LAYER_NAMES))]
@@ -511,20 +535,11 @@ TRUTH_MAP_COLUMNS = (
 
 
 def _truth_map_counts(job: _CountJob) -> Any:
-    spec, rec, res = _ours_online(job)
+    spec, wheels = _ours_wheels(job)
     spokes = spec.params(load_params()).geometry.spoke_count
     counts = np.zeros(len(TRUTH_MAP_COLUMNS), dtype=np.int64)
-    for m in rec.motor_ids:
-        if m not in rec.ground_truth_contact:
-            continue
-        truth = np.asarray(rec.ground_truth_contact[m], dtype=bool)
-        scored = rec.observable(m)
-        got = np.asarray(res.contact[m], dtype=bool)
-        layer = res.traces[m].layer
-        assert layer is not None  # (ours)
-        hindsight = truth_phase_labels(
-            rec.motors[m].position_rad, truth, scored, spoke_count=spokes
-        )
+    for trace, truth, scored, got, layer in wheels:
+        hindsight = truth_phase_labels(trace.position_rad, truth, scored, spoke_count=spokes)
         mapped = scored & (layer == LAYER_MAP)
         counts += [
             scored.sum(),
