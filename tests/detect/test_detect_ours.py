@@ -126,57 +126,6 @@ def test_ours_warm_up_does_not_end_at_a_common_stance_end_lifted_by_an_offset() 
         assert res.contact[m][seen].mean() >= 0.99, (m, res.contact[m][seen].mean())
 
 
-@pytest.mark.parametrize("median", [ours.FLAT_MEDIAN_SAMPLES, 1])
-def test_ours_warm_up_flat_air_survives_an_isolated_spike(
-    median: int, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """The warm-up's flat-air test on a stretch of air (30 samples of noise around 0.05 A)
-    with one sensor spike of 0.5 A in it: it is the air, at its level. A gravity curve turning
-    through the stretch is not flat, with the median as without it. With the running median
-    turned off, the spike alone made the stretch fail the test."""
-    monkeypatch.setattr(ours, "FLAT_MEDIAN_SAMPLES", median)
-    rng = np.random.default_rng(4)
-    ang = np.linspace(0.0, 0.5, 30)
-    air = 0.05 + rng.normal(0.0, 0.01, ang.size)
-    spiked = air.copy()
-    spiked[15] += 0.5
-    curve = 0.05 + 0.5 * np.sin(np.linspace(0.2, -0.6, ang.size)) + rng.normal(0.0, 0.01, 30)
-
-    def level(win: np.ndarray) -> float | None:
-        fit = OursCore._flat_fit(ang, win, 0.01, 0.5, 0.25)
-        return None if fit is None else fit[0]
-
-    assert level(air) == pytest.approx(0.05, abs=0.01)
-    assert level(curve) is None
-    if median > 1:
-        assert level(spiked) == pytest.approx(0.05, abs=0.01)
-    else:
-        assert level(spiked) is None
-
-
-def test_ours_warm_up_flat_air_below_zero_after_a_liftoff() -> None:
-    """The warm-up's flat-air test takes a flat stretch significantly below zero (a sensor
-    offset of -40 mA below the friction current, current gain 0.1) as the air only where the
-    current before it held a stance's negative end lower than it by more than the band: the
-    upward step of a liftoff. A flat stretch the current descended into (a stance's flat
-    negative end) is not, nor one whose lower current came before a contact curve's positive
-    part (the start-up's transient, an earlier stance)."""
-    rng = np.random.default_rng(7)
-    sigma, band, ell = 0.01, 0.03, 13
-    floor = -0.045  # the stretch's level, -0.04, less K_SIGMA standard errors
-
-    def after(before: np.ndarray) -> bool:
-        noisy = before + rng.normal(0.0, sigma, before.size)
-        return OursCore._after_a_liftoff(noisy, ell, floor, sigma, band)
-
-    negative_end = np.full(60, -0.1)
-    descent = np.linspace(0.2, -0.04, 60)
-    assert after(np.concatenate([descent, negative_end]))
-    assert not after(descent)  # no lower current: a stance's negative end itself
-    assert not after(np.concatenate([negative_end, descent]))  # a positive part since
-    assert not after(np.full(60, -0.06))  # lower, but by less than the band
-
-
 def test_ours_holds_a_stance_whose_current_comes_back_into_the_band_briefly() -> None:
     """The state machine's liftoff from below waits ``LIFTOFF_CONFIRM_S``: a stance whose
     current is back at the air level for 30 ms between two stretches of its negative end (the

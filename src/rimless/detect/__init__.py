@@ -37,6 +37,7 @@ from rimless.detect.thesis import (
     ThesisFrontEnd,
     ThesisSettings,
 )
+from rimless.detect.warmup import WarmUp
 
 __all__ = [
     "METHODS",
@@ -57,6 +58,7 @@ __all__ = [
     "ThesisBackEnd",
     "ThesisFrontEnd",
     "ThesisSettings",
+    "WarmUp",
     "WheelCalibration",
     "align_peer",
     "calibrate",

@@ -90,32 +90,10 @@ contact) takes a flat stretch at the other wheels' median air level
 (:meth:`PhaseMap.flat_level_near`): the air current is friction and offset, the same drive on
 every wheel, and the load does not enter it.
 
-Start-up: until the wheel has turned one spoke period with the drive enabled, ``b`` is not
-known; the published decision starts at contact (a rover at power-up stands on its wheels) and
-follows provisional evidence: the mean of the currents over the last ``NEGATIVE_S`` out of a band
-around the median current so far is contact; inside it for longer than the angle the contact
-curve needs to cross it, back into it from below after a stretch below at least that long (a
-liftoff from the stance's negative end; an inertia dip at low speed turns too little), or with
-no structure at all after half a spoke period turned (a free-spinning wheel: most single samples
-within the band, or the means of ``_FLAT_MEAN`` samples within ``K_SIGMA`` of their own noise
-around the median; a contact curve turns its gravity term through the window), air. At the end
-of the warm-up ``b`` is the median over the provisional air (if a quarter of the period or
-more), else over the period. The warm-up ends early, in the air, at a flat stretch: the
-longest of the last ``FLAT_AIR_ANGLES`` of the period turned (a quarter down to a sixteenth,
-in steps of a sixty-fourth: the stretch grows with the air phase) whose quadratic fit varies
-(plus ``K_SIGMA`` standard errors) by less than ``FLAT_AIR_STRUCTURE`` of the structure seen so
-far (a contact curve turns its gravity term by ~0.3 of its amplitude over that angle; the
-structure is the larger of the wheel's own and the median of the other wheels', the same drive
-on every wheel), at a level not above the warm-up's median by more than the band and not
-significantly below zero, unless the current before it held a stance's negative end lower
-than it by more than the band (:meth:`OursCore._after_a_liftoff`: the upward step of a liftoff;
-a sensor offset below the friction current puts the air below zero, -40 mA at SCOUT's 0.1x
-current scale, where a flat stretch that is the lowest current seen is still a stance's
-negative end), and not while every other wheel is low too (``WARM_LOAD_SPREADS``: a synchronous
-gait's common stance end, whatever the offset); ``b`` is its mean and the amplitude at least
-that structure (a stance that is a
-positive bump only, then the air: the running median lies between the two and the band around
-it tells neither). A wheel that does not turn keeps its state (the map is neither tested nor
+Start-up (:mod:`rimless.detect.warmup`): until the wheel has turned one spoke period with
+the drive enabled, ``b`` is not known; the warm-up publishes a provisional decision from
+the start prior, contact, and ends with ``b`` and the amplitude, early at a flat stretch
+(the air). A wheel that does not turn keeps its state (the map is neither tested nor
 learnt) unless the evidence is unambiguous (a stall or jam: the residual above the band at
 zero speed is published as contact). A disabled drive is unobservable: its last decision is
 kept and published. Delay 0: the decision about sample
@@ -135,13 +113,13 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.ndimage import median_filter
 
 from rimless.detect.calibration import WheelCalibration
 from rimless.detect.edges import refine_edges
 from rimless.detect.phasemap import PhaseMap
 from rimless.detect.probability import LAYER_ERROR, contact_probability
 from rimless.detect.stream import StreamInput, StreamOutput
+from rimless.detect.warmup import WarmUp
 from rimless.params import Params
 from rimless.signal.median import MAD_TO_SIGMA, track_median
 from rimless.signal.ripple import RippleCanceller
@@ -153,9 +131,6 @@ __all__ = [
     "CONSENSUS_WHEELS",
     "CROSSING_MARGIN",
     "DEEP_FACTOR",
-    "FLAT_AIR_ANGLES",
-    "FLAT_AIR_STRUCTURE",
-    "FLAT_MEDIAN_SAMPLES",
     "K_SIGMA",
     "LAYER_EDGES",
     "LAYER_HELD",
@@ -172,7 +147,6 @@ __all__ = [
     "QUIET_PEAK_BANDS",
     "STANCE_BANDS",
     "STANCE_CONFIRM_S",
-    "WARM_LOAD_SPREADS",
     "OursCore",
     "decide_again",
     "decide_offline",
@@ -211,19 +185,6 @@ the prior says a foot upright is not expected there. Benchmark gain 1 / 0.1 accu
 other sets unchanged; 0.5 was within 0.001 of it."""
 DEEP_FACTOR = 1.0
 """A liftoff from below needs the stance to have reached -DEEP_FACTOR th."""
-FLAT_AIR_ANGLES = tuple(k / 64 for k in range(16, 3, -1))
-"""Warm-up: a flat stretch of one of these fractions of the spoke period turned (the last
-samples) is the air, the longest first: from a quarter down to a sixteenth (the shorter ones
-catch the air phases of slow wheels; the sixteenth: the generalization suite's tripods at 0.25
-and 0.5 rad/s 0.922 / 0.951 -> 0.933 / 0.953) in steps of a quarter of the shortest, so that
-the stretch tested grows with the air phase instead of waiting for the next length to fit in
-it: with only 1/4, 1/8 and 1/16 a stretch of the last quarter held the stance before the air
-until a quarter period into it, the eighth being too noisy at current gain 0.1. Benchmark
-driving cases (online, ``benchmarks/devloop.py``, both with the liftoff rule of
-:meth:`OursCore._after_a_liftoff`), gain 1 / 0.1: accuracy 0.9166 / 0.8805 -> 0.9187 /
-0.8817, false touchdowns per true one 0.040 / 0.043 -> 0.039 / 0.043; generalization 0.9265 ->
-0.9276; probe 0.8680 -> 0.8697 (steps of an eighth of a quarter: 0.9181 / 0.8812, 0.9271,
-0.8695; the ladder up to half a period instead of a quarter: 0.9167 / 0.8812)."""
 LIFTOFF_CONFIRM_S = 0.03
 """A liftoff from below (the current back from the stance's negative end into the band) is taken
 once the current has been back in the band this long, s (at 100 Hz: four samples in a row;
@@ -256,19 +217,6 @@ it stopped in the air); 60 fresh simulator runs 0.884 -> 0.886, false touchdowns
 gain 0.1 the false touchdowns rose 0.271 -> 0.388 (correlated noise stays above one band for
 30 ms; with 2: 0.286), and with every second sample (50 Hz) its touchdown recall 0.846 ->
 0.806 (with 2: 0.826)."""
-FLAT_MEDIAN_SAMPLES = 3
-"""The warm-up's flat-air test fits its stretch after a running median over this many samples
-(``scipy.ndimage.median_filter``, the stretch is past samples, so no delay): an isolated spike
-of the current sensor inside an air stretch would otherwise make the fit's residual and curve
-fail the test, and the warm-up went on publishing contact in the air. A contact curve is
-smooth over three samples and keeps its structure. With current spikes of 0.5 A on 0.2 % of
-the samples, benchmark driving cases online at gain 1: accuracy 0.911 -> 0.916 (unperturbed
-0.9158 -> 0.9164; gain 0.1 0.8655 -> 0.8652; with AR(1) noise at gain 1 0.903 -> 0.908;
-generalization 0.9245 -> 0.9248; development scripts on the cached suites)."""
-FLAT_AIR_STRUCTURE = 0.15
-"""Flat: its fitted variation plus K_SIGMA standard errors below this fraction of the
-structure seen, per quarter period of stretch (a contact curve turns by ~0.3 of its amplitude
-over a quarter period)."""
 QUIET_PEAK_BANDS = 2.0
 """A wheel is off its gait when its residual has stayed inside the band for a spoke period
 turned while its gait-phase template's largest excursion from the air level (its stance's
@@ -285,19 +233,6 @@ QUIET_FORGET = 0.5
 """Once per spoke period turned off its gait, the wheel's template memory is scaled by this, so
 that it relearns the current (its forgetting of 16 spoke periods would keep the old stances'
 labels for tens of periods, and publish them again once they sink under twice the band)."""
-WARM_LOAD_SPREADS = 0.25
-"""Warm-up: a flat stretch is not the air while every other wheel's current is below its warm-up
-median by more than this many of its spreads (its AMPLITUDE_QUANTILE deviation from the
-median; :meth:`OursCore._all_low`): the rover's weight is on some foot at every instant, so a
-stretch that all wheels spend low together is a synchronous gait's common stance end, whatever
-its level. The zero rule beside it (a level not significantly below zero) hinges on the
-sensor's offset: under a common offset of +0.3 A x gain the flat negative ends of bench18 at
-gain 1 (synchronous, always in contact; wheels 05 and 06, the other wheels 0.29 to 0.62 spreads
-below their medians) were above zero, taken as the air, and its accuracy fell 0.999 -> 0.957;
-with this test 0.999. At 0.5 they passed. The converse (another wheel well above its median:
-the air even below zero) is no test: under -0.3 A x gain the air stretches the zero rule
-rejected showed 0.07 to 0.84 spreads, stances' flat negative ends 0.72 to 1.2
-(``docs/detection-log.md``, 2026-12-24, 20-22 UTC)."""
 LAYER_MACHINE, LAYER_MAP, LAYER_WARM_UP, LAYER_HELD, LAYER_EDGES = 0, 1, 2, 3, 4
 """What published each decision (:attr:`OursCore.last_layers`): the state machine, the gait-phase
 map, the warm-up, or nothing (a disabled drive: the last decision held); offline also the edge
@@ -313,18 +248,6 @@ _LOAD_MEAN_S = 0.08  # the currents compared across wheels are averaged over thi
 _DIRECTION_DEADBAND_RAD_S = 0.05
 _TURN_RAD = 2.0 * math.pi
 _QSTEP = 0.02  # relative step of the amplitude's quantile tracker (converged: +-2 % per sample)
-_FLAT_MEAN = 8  # warm-up flatness test: samples averaged
-_FLAT_MIN = 8  # warm-up flat-air test: fewest samples in the stretch and before it
-_FLAT_EVERY = 4  # the flat-air test runs on every _FLAT_EVERY-th moving warm-up sample
-# the warm-up's windows are durations, so that they cover the same stretch of motion at any
-# sample rate (as sample counts, 256 rows were 0.5 s at 500 Hz, a quarter of a spoke period at
-# 1 rad/s: the provisional median followed a synchronous gait's contact curve and its flat
-# bottom was taken as the air; simulator, rover-sync at 1 rad/s and current gain 0.1, seeds
-# 1-6: the least contact fraction published per run 0.73-0.98 -> 0.88-0.99; at 100 Hz they
-# are the sample counts they were)
-_WARM_MAX_S = 40.96  # warm-up buffers: at most this long, s (4096 samples at 100 Hz)
-_FLAT_HISTORY_S = 5.12  # warm-up flat-air test: its structure is that of this long, s
-_PROVISIONAL_S = 2.56  # warm-up evidence: median over at most this long, s
 
 
 class OursCore:
@@ -353,17 +276,18 @@ class OursCore:
         # per-wheel state as Python lists: the per-sample loop is scalar (for a handful of
         # motors several times faster than numpy calls on arrays of that size)
         self.started = [False] * m
-        self.warm = [True] * m
-        self.turned = [0.0] * m
-        self._warm_buf: list[np.ndarray] = []
-        self._warm_z: list[np.ndarray] = []
-        self._warm_rows = np.zeros(m, dtype=np.int64)
-        # the warm-up's windows in samples at this rate
-        self._warm_max = max(round(_WARM_MAX_S / self.dt), 4 * _FLAT_MIN)
-        self._flat_history = max(round(_FLAT_HISTORY_S / self.dt), 2 * _FLAT_MIN)
         self._max_mean = self._run_samples(MAX_MEAN_S)
         self._neg_samples = self._run_samples(NEGATIVE_S)
-        self._provisional_rows = max(round(_PROVISIONAL_S / self.dt), self._neg_samples)
+        # each wheel's start, until its air level is known (rimless.detect.warmup)
+        self.warmup = WarmUp(
+            m,
+            spoke_count=n,
+            delta_s=self.dt,
+            negative_samples=self._neg_samples,
+            k_sigma=K_SIGMA,
+            band_fraction=BAND_FRACTION,
+            amplitude_quantile=AMPLITUDE_QUANTILE,
+        )
         self.b = [0.0] * m
         self.q_d = [0.0] * m  # median |dI|
         self.q_count = [0.0] * m
@@ -392,18 +316,7 @@ class OursCore:
         # start prior (a rover at power-up stands on its wheels), as it publishes once enabled
         self.z_pub = [1] * m
         self.p_pub = [1.0 - LAYER_ERROR["warm-up"]] * m
-        self.z_warm = [1] * m
-        self.warm_in = [0.0] * m
-        self.warm_last = [0.0] * m  # sign of the last provisional excursion out of the band
-        self.warm_dir = [1.0] * m  # the direction it was seen in
-        self.warm_below = [0.0] * m  # angle turned in that excursion if below
-        self._any_warm = True
         self.unlock_rad = [0.0] * m  # angle turned since the air level was last checked
-        # warm-up: angle turned and direction-normalised current of each moving sample
-        self._mv_angle = np.zeros((m, self._warm_max))
-        self._mv_value = np.zeros((m, self._warm_max))
-        self._mv_count = [0] * m
-        self._structure = [0.0] * m
         # the motor's ripple at its rotation frequency, removed before anything else
         self._ripple = RippleCanceller(m, gear_ratio=params.drive.gear_ratio)
         # what published each row of the last output, shape (rows, motors), LAYER_*: of the
@@ -417,271 +330,14 @@ class OursCore:
         self._carried = [0.0] * m
         self._carried_on = [False] * m
 
+    @property
+    def warm(self) -> list[bool]:
+        """Per wheel: still warming up (:attr:`rimless.detect.warmup.WarmUp.warm`)."""
+        return self.warmup.warm
+
     def _run_samples(self, duration_s: float) -> int:
         # samples in a row that span `duration_s` after the first of them, at least two
         return max(1 + round(duration_s / self.dt), 2)
-
-    def _end_warmup(self, done: np.ndarray) -> None:
-        rows = np.asarray(self._warm_buf)
-        states = np.asarray(self._warm_z)
-        for i in np.flatnonzero(done).tolist():
-            n_i = max(int(self._warm_rows[i]), 1)
-            col = rows[-n_i:, i]
-            air = col[states[-n_i:, i] == 0]
-            # the median over the provisional air if there is enough of it, else over the period
-            # (a symmetric contact curve and an air phase both have their median at b)
-            self.b[i] = float(np.median(air if 4 * air.size >= col.size else col))
-            self.amp[i] = float(np.quantile(np.abs(col - self.b[i]), AMPLITUDE_QUANTILE))
-
-    def _flat_air(self, i: int, sigma: float) -> bool:
-        # warm-up, wheel i: is the last stretch of FLAT_AIR_ANGLES of the spoke period turned
-        # the air? In contact the gravity term turns with the angle (over a quarter period by
-        # at least ~0.3 of its amplitude, n = 3 and 5, over an eighth by about half that); in
-        # the air the current is flat. So: a quadratic fit over the stretch whose variation,
-        # plus K_SIGMA standard errors, is below FLAT_AIR_STRUCTURE (per quarter period) of
-        # the structure seen (the AMPLITUDE_QUANTILE deviation from the median), at a level not
-        # significantly below zero direction-normalised current (the drive supplies the
-        # friction torque in the air) unless it is where a liftoff went (_after_a_liftoff), not
-        # above the warm-up's median by more than the band (a flat high current is a load), and
-        # not while every other wheel is low too (_all_low); the longest stretch first, the
-        # shorter for slow wheels whose air phase turns less than it
-        count = self._mv_count[i]
-        ang = self._mv_angle[i, :count]
-        vals = self._mv_value[i, :count]
-        # the structure seen: over the last _FLAT_HISTORY_S of moving samples (the median and the
-        # quantile by partition: np.quantile costs several times more)
-        hist = vals[max(count - self._flat_history, 0) :]
-        if hist.size < 2 * _FLAT_MIN:
-            return False
-        mid = hist.size // 2
-        med = float(np.partition(hist, mid)[mid])
-        dev = np.abs(hist - med)
-        q = min(int(AMPLITUDE_QUANTILE * dev.size), dev.size - 1)
-        structure = float(np.partition(dev, q)[q])
-        self._structure[i] = structure
-        # the other wheels' structure (their contact amplitude once warm) as well: the same
-        # drive on every wheel, so a wheel whose current has stayed flat from power-up (in the
-        # air before it showed any contact) is flat against the others' contact curves
-        peers = [
-            self._structure[j] if self.warm[j] else self.amp[j]
-            for j in range(len(self.warm))
-            if j != i and self.started[j]
-        ]
-        if peers:
-            structure = max(structure, sorted(peers)[len(peers) // 2])
-        band = BAND_FRACTION * structure
-        starts = [
-            int(np.searchsorted(ang, ang[-1] - fraction * self.period, side="left"))
-            for fraction in FLAT_AIR_ANGLES
-        ]
-        shortest = count - starts[-1]  # samples in the shortest stretch
-        for fraction, start in zip(FLAT_AIR_ANGLES, starts, strict=True):
-            if start < _FLAT_MIN:  # (too little before it: no fit)
-                continue
-            fit = self._flat_fit(ang[start:], vals[start:], sigma, structure, fraction)
-            if fit is None:
-                continue
-            level, se = fit
-            if level > med + band:
-                continue
-            if level <= -2.0 * K_SIGMA * se and not self._after_a_liftoff(
-                vals[count - hist.size : start], shortest, level - K_SIGMA * se, sigma, band
-            ):
-                continue
-            # nor while every other wheel is low too (_all_low: a synchronous gait's common
-            # stance end, above zero too where the sensor's offset is)
-            if self._all_low(i, count - start):
-                continue
-            self.b[i] = self.direction[i] * level
-            air = float(np.quantile(np.abs(hist - level), AMPLITUDE_QUANTILE))
-            self.amp[i] = max(air, structure)
-            return True
-        return False
-
-    def _all_low(self, i: int, rows: int) -> bool:
-        # warm-up, wheel i, its last `rows` samples: is every other wheel's direction-normalised
-        # current meanwhile below its median (over the last _FLAT_HISTORY_S of rows) by more
-        # than WARM_LOAD_SPREADS of its spread (its AMPLITUDE_QUANTILE deviation from that
-        # median)? The rover's weight is on some foot at every instant, so a stretch that every
-        # wheel spends low is the negative end of a synchronous gait's stances, not the air,
-        # whatever the current's offset (as _load_share does with the templates). False
-        # without two other wheels that have turned, or if the stretch is more than half the
-        # history
-        x = np.asarray(self._warm_buf[-self._flat_history :]) * np.asarray(self.direction)
-        if rows < _FLAT_MIN or rows > x.shape[0] // 2:
-            return False
-        med = np.median(x, axis=0)
-        spread = np.quantile(np.abs(x - med), AMPLITUDE_QUANTILE, axis=0)
-        recent = x[-rows:].mean(axis=0)
-        others = [
-            float((recent[j] - med[j]) / spread[j])
-            for j in range(x.shape[1])
-            if j != i and self.started[j] and self.turned[j] > 0.0 and spread[j] > 0.0
-        ]
-        return len(others) >= 2 and max(others) < -WARM_LOAD_SPREADS
-
-    @staticmethod
-    def _after_a_liftoff(
-        before: np.ndarray, ell: int, floor: float, sigma: float, band: float
-    ) -> bool:
-        # warm-up: is a flat stretch significantly below zero, at least at `floor`, where a
-        # liftoff from a stance's negative end went? Since the current `before` it was last
-        # above `floor` by more than the band (a contact curve's positive part, the start-up's
-        # transient), a mean of `ell` samples (the shortest flat stretch's) was below `floor` by
-        # more than the band and K_SIGMA of its noise: the upward step out of a stance into the
-        # air, whatever the air's sign (a sensor offset below the friction current)
-        ell = max(ell, _FLAT_MIN)
-        before = median_filter(before, size=FLAT_MEDIAN_SAMPLES, mode="nearest")
-        high = np.flatnonzero(before > floor + band)
-        if high.size:
-            before = before[high[-1] + 1 :]
-        if before.size < ell:
-            return False
-        csum = np.concatenate(([0.0], np.cumsum(before)))
-        low = float(((csum[ell:] - csum[:-ell]) / ell).min())
-        return low + K_SIGMA * sigma / math.sqrt(ell) + band < floor
-
-    @staticmethod
-    def _flat_fit(
-        ang: np.ndarray, win: np.ndarray, sigma: float, structure: float, fraction: float
-    ) -> tuple[float, float] | None:
-        # the mean of a flat stretch and its standard error, None if it is not flat or too short
-        nwin = win.size
-        if nwin < _FLAT_MIN:
-            return None
-        allowed = FLAT_AIR_STRUCTURE * (4.0 * fraction) * structure
-        # (the cheap test first: no fit can pass if its noise alone fills the allowance)
-        if K_SIGMA * sigma * math.sqrt(3.0 / nwin) >= allowed:
-            return None
-        # (an isolated spike is not the stretch's shape)
-        win = median_filter(win, size=FLAT_MEDIAN_SAMPLES, mode="nearest")
-        # least squares in u (the angle scaled to [-1, 1]) by the normal equations, solved by
-        # Cramer's rule (a handful of dot products: numpy's solvers cost more on 3 x 3)
-        lo, hi = float(ang[0]), float(ang[-1])
-        half = max(0.5 * (hi - lo), 1e-300)
-        u = (ang - 0.5 * (lo + hi)) / half
-        u2 = u * u
-        s1, s2, s3, s4 = float(u.sum()), float(u2.sum()), float(u2 @ u), float(u2 @ u2)
-        t0, t1, t2 = float(win.sum()), float(u @ win), float(u2 @ win)
-        s0 = float(nwin)
-        det = s0 * (s2 * s4 - s3 * s3) - s1 * (s1 * s4 - s2 * s3) + s2 * (s1 * s3 - s2 * s2)
-        if abs(det) <= 1e-12 * s0 * s4 * s4:
-            return None
-        c0 = (t0 * (s2 * s4 - s3 * s3) - s1 * (t1 * s4 - s3 * t2) + s2 * (t1 * s3 - s2 * t2)) / det
-        c1 = (s0 * (t1 * s4 - s3 * t2) - t0 * (s1 * s4 - s2 * s3) + s2 * (s1 * t2 - t1 * s2)) / det
-        c2 = (s0 * (s2 * t2 - t1 * s3) - s1 * (s1 * t2 - t1 * s2) + t0 * (s1 * s3 - s2 * s2)) / det
-        ss_res = float(win @ win) - (c0 * t0 + c1 * t1 + c2 * t2)
-        s_res = math.sqrt(max(ss_res / (nwin - 3), sigma * sigma))
-        se = s_res * math.sqrt(3.0 / nwin)  # mean standard error of a quadratic fit
-        # the fitted curve's range over the stretch: its ends, and its vertex if inside
-        ends = [c0 + c1 * v + c2 * v * v for v in (float(u[0]), float(u[-1]))]
-        if c2 != 0.0 and abs(c1 / (2.0 * c2)) < 1.0:
-            ends.append(c0 - c1 * c1 / (4.0 * c2))
-        level = t0 / s0
-        if max(ends) - min(ends) + K_SIGMA * se >= allowed:
-            return None
-        return level, se
-
-    def _provisional(self, sigma: np.ndarray, dphi: np.ndarray) -> None:
-        # warm-up evidence, starting from contact (a rover at power-up stands on its wheels):
-        # the mean of the currents over the last NEGATIVE_S out of a band around the median
-        # current so far is contact; inside it for longer than the angle the contact curve
-        # needs to cross it, back in it from below (a liftoff), or with no structure at all (a
-        # free wheel), air
-        # (only rows with the drives enabled: a disabled drive's current says nothing about the
-        # air level; the window is the shortest enabled history among the warming wheels)
-        counts = [int(c) for c, w in zip(self._warm_rows.tolist(), self.warm, strict=True) if w]
-        window = min([c for c in counts if c > 0], default=1)
-        buf = self._warm_buf
-        rows = np.asarray(buf[-min(window, self._provisional_rows) :])
-        # the reference and the spread over the whole window, every stride-th row (no more rows
-        # than _PROVISIONAL_S holds, the newest included): the warm-up's own period turned, not
-        # the last seconds (at a slow wheel those are a fraction of a period and the median
-        # follows the contact curve; rover-sync at 0.1 and 0.25 rad/s, current gain 0.1, seeds
-        # 11-12: 0.858 / 0.870 and 0.932 / 0.973 -> 0.955 / 0.888 and 0.995 / 0.974)
-        n = min(window, len(buf))
-        stride = -(-n // self._provisional_rows)
-        sparse = np.asarray(buf[len(buf) - n + (n - 1) % stride :: stride])
-        ref = np.median(sparse, axis=0)
-        d = np.asarray(self.direction)
-        spread = np.quantile(np.abs(sparse - ref), AMPLITUDE_QUANTILE, axis=0)
-        k = min(self._neg_samples, rows.shape[0])
-        y = d * (rows[-k:].mean(axis=0) - ref)
-        th = np.maximum(K_SIGMA * sigma / math.sqrt(k), BAND_FRACTION * spread)
-        zone = np.where(y > th, 1.0, np.where(y < -th, -1.0, 0.0))
-        out = zone != 0.0
-        # (a reversal starts afresh: the sign of an excursion is relative to the direction)
-        last = np.where(d == np.asarray(self.warm_dir), np.asarray(self.warm_last), 0.0)
-        self.warm_dir = d.tolist()
-        slope = np.maximum(spread, 1e-300) / self._sin_pin
-        timeout = 2.0 * th / slope
-        # back into the band from below after a stance's negative end (below for at least the
-        # angle the contact curve needs to cross the band: not an inertia dip at low speed)
-        below = np.where(zone < 0.0, np.asarray(self.warm_below) + dphi, 0.0)
-        below = np.where(out, below, np.asarray(self.warm_below))
-        lift = ~out & (last < 0.0) & (y > -0.5 * th) & (below >= timeout)
-        self.warm_below = np.where(lift, 0.0, below).tolist()
-        self.warm_last = np.where(out, zone, np.where(lift, 0.0, last)).tolist()
-        warm_in = np.where(out, 0.0, np.asarray(self.warm_in) + dphi)
-        self.warm_in = warm_in.tolist()
-        # no structure at all after half a period (at current gain 0.1 a contact curve needs
-        # that long to show above the noise; a quarter called most stances air): most
-        # deviations inside the band, or the
-        # mean of _FLAT_MEAN samples within K_SIGMA of its own noise (a contact curve turns
-        # its gravity term through the window; a free wheel only shows noise)
-        ell = min(_FLAT_MEAN, rows.shape[0])
-        csum = np.cumsum(rows, axis=0)
-        smooth = (csum[ell - 1 :] - np.vstack([np.zeros((1, rows.shape[1])), csum[:-ell]])) / ell
-        smooth_spread = np.quantile(np.abs(smooth - ref), AMPLITUDE_QUANTILE, axis=0)
-        flat = ((spread <= th) | (smooth_spread <= K_SIGMA * sigma / math.sqrt(ell))) & (
-            np.asarray(self.turned) >= 0.5 * self.period
-        )
-        z = np.where(
-            out, 1, np.where((warm_in > timeout) | flat | lift, 0, np.asarray(self.z_warm))
-        )
-        self.z_warm = [int(v) for v in z.tolist()]
-
-    def _warmup(
-        self, cur: list[float], en: list[bool], sigma: list[float], dphi: list[float]
-    ) -> None:
-        m = len(self.motor_ids)
-        for i in range(m):
-            self.turned[i] += dphi[i]
-        self._warm_buf.append(np.array(cur))
-        self._warm_z.append(np.array(self.z_warm, dtype=np.uint8))
-        if len(self._warm_buf) > self._warm_max:
-            self._warm_buf.pop(0)
-            self._warm_z.pop(0)
-        warm = np.array(self.warm)
-        self._warm_rows = np.minimum(self._warm_rows + (warm & np.array(en)), self._warm_max)
-        done = warm & (np.array(self.turned) >= self.period)
-        if done.any():
-            self._end_warmup(done)
-            for i in np.flatnonzero(done).tolist():
-                self.warm[i] = False
-        for i in range(m):
-            if not self.warm[i] or not en[i] or dphi[i] <= 0.0:
-                continue
-            count = self._mv_count[i]
-            if count == self._warm_max:  # (a very slow warm-up) keep the newer half
-                half = self._warm_max // 2
-                self._mv_angle[i, :half] = self._mv_angle[i, half:]
-                self._mv_value[i, :half] = self._mv_value[i, half:]
-                count = half
-            self._mv_angle[i, count] = self.turned[i]
-            self._mv_value[i, count] = self.direction[i] * cur[i]
-            self._mv_count[i] = count = count + 1
-            # (every _FLAT_EVERY moving samples, the wheels staggered)
-            if count % _FLAT_EVERY == i % _FLAT_EVERY and self._flat_air(i, sigma[i]):
-                self.warm[i] = False
-                self.z[i] = 0
-                self.z_warm[i] = 0
-        if not any(self.warm):
-            self._any_warm = False
-            self._warm_buf = []
-            self._warm_z = []
-        else:
-            self._provisional(np.array(sigma), np.array(dphi))
 
     def process(self, block: StreamInput) -> StreamOutput:
         """One published decision per input row."""
@@ -732,9 +388,21 @@ class OursCore:
                     q, q_count[i] = track_median(q, q_count[i], abs(c - cur_prev[i]))
                     q_d[i] = q
                 sigma[i] = q * sig_of_q
-            if self._any_warm:
-                self._warmup(cur, en, sigma, dphi)
-            warm = self.warm
+            warmup = self.warmup
+            if warmup.active:
+                for i in warmup.step(
+                    cur,
+                    en,
+                    sigma,
+                    dphi,
+                    direction=self.direction,
+                    started=started,
+                    air_level=self.b,
+                    amplitude=self.amp,
+                ):
+                    self.z[i] = 0  # (ended at a flat stretch: the air)
+            warm = warmup.warm
+            z_warm = warmup.z
             x = [0.0] * m
             level = [0.0] * m
             ev_y = [0.0] * m
@@ -815,7 +483,7 @@ class OursCore:
                 touch = z == 0 and (zone > 0.0 or neg >= self._neg_samples)
                 z_new = 0 if lift else (1 if touch else z)
                 if warm[i]:
-                    z_new = self.z_warm[i]
+                    z_new = z_warm[i]
                 if e:
                     if not warm[i]:
                         # adapt: air level in the air, amplitude in contact
@@ -862,7 +530,7 @@ class OursCore:
                 if not en[i]:
                     prob[k, i] = self.p_pub[i]
                     continue
-                zp = self.z_warm[i] if warm[i] else self.z[i]
+                zp = z_warm[i] if warm[i] else self.z[i]
                 layer = LAYER_WARM_UP if warm[i] else LAYER_MACHINE
                 residual: float | None = None if warm[i] else ev_y[i]
                 expected: float | None = 0.0 if ev_cross[i] else None
