@@ -25,13 +25,18 @@ directory and scores one detector on them, pooled the way the benchmark pools
     random driving on rough ground at +-0.17 rad, 15 s each, every run at current gains 1 and
     0.1 and scored per gain (physics no other suite has: a slope adds the weight's component
     along it to every stance).
+``spokes``
+    :func:`spoke_specs`: the tripod and synchronous gaits on flat ground with 3, 4, 5 and 6
+    spokes at 1, 2 and 4 rad/s, two runs (seeds) of each, 15 s, every run at current gains
+    0.1, 0.3 and 1, scored per gain, spoke count and gait: how the detector fares as the
+    spokes multiply and the air phases shorten.
 
 Each run is detected as ``rimless detect`` does without a calibration (self-calibrating), with
 the run's own rover parameters (:meth:`rimless.sim.SimSpec.params`). ``--set MODULE.NAME=VALUE``
 replaces a module constant in every worker before detecting (a literal, read by
 :func:`ast.literal_eval`), so a constant's sweep needs no edit of the source. Usage::
 
-    python benchmarks/devloop.py simulate benchmark generalization probe slopes \\
+    python benchmarks/devloop.py simulate benchmark generalization probe slopes spokes \\
         --cache /tmp/rimless-dev
     python benchmarks/devloop.py score benchmark --cache /tmp/rimless-dev --per-run base.json
     python benchmarks/devloop.py score benchmark --cache /tmp/rimless-dev \\
@@ -39,6 +44,8 @@ replaces a module constant in every worker before detecting (a literal, read by
     python benchmarks/devloop.py layers benchmark --cache /tmp/rimless-dev
     python benchmarks/devloop.py truthmap benchmark --cache /tmp/rimless-dev
 
+``score --method always-contact`` scores the trivial detector that publishes contact on
+every sample, the baseline a detector has to beat where a gait is nearly always on the ground.
 ``score`` prints one line per gain (accuracy, F1, touchdown recall, false touchdowns per true
 one, latency median / p95 in ms); ``--per-run FILE`` writes every run's own figures as JSON and
 ``--against FILE`` prints the runs whose figures differ from such a file. ``layers`` splits
@@ -53,8 +60,8 @@ with the drive chain's inertia current removed at the true current gain (:func:`
 a what-if of the log's entry of 2026-12-25, 05:00 UTC). ``simulate --rate HZ`` simulates the motion
 controllers sampling at another rate than the simulator's 100 Hz
 (:meth:`rimless.sim.config.Integration.at_rate`), into a cache of its own: a cache holds one
-rate (``devloop.json`` in it). Simulating the four suites takes about
-30 s on 2 cores (``--jobs``), scoring one about 20-35 s.
+rate (``devloop.json`` in it). Simulating the first four suites takes about
+30 s on 2 cores (``--jobs``), ``spokes`` 12 s more; scoring one about 20-35 s (``spokes`` 45 s).
 """
 
 from __future__ import annotations
@@ -88,7 +95,7 @@ from rimless.recording import MotorTrace, Recording
 from rimless.sim import SimSpec, suite
 from rimless.sim.config import Compliance, DriveTuning, Integration
 
-SUITES = ("benchmark", "generalization", "probe", "slopes")
+SUITES = ("benchmark", "generalization", "probe", "slopes", "spokes")
 PERTURBATION_NAMES = tuple(p.name for p in PERTURBATIONS)
 PROBE_RUNS = 60
 PROBE_SEED = 20261225
@@ -161,6 +168,41 @@ def slope_specs() -> list[SimSpec]:
     ]
 
 
+SPOKE_COUNTS = (3, 4, 5, 6)
+"""The ``spokes`` suite's spoke counts."""
+SPOKES_SPEEDS_RAD_S = (1.0, 2.0, 4.0)
+"""The ``spokes`` suite's commanded wheel speeds, rad/s."""
+SPOKES_GAINS = (0.1, 0.3, 1.0)
+"""The ``spokes`` suite's current gains (each run at all three, scored per gain)."""
+SPOKES_SEEDS = 2
+"""Runs of each shape of the ``spokes`` suite, each its own seed."""
+SPOKES_DURATION_S = 15.0
+"""Length of each ``spokes`` run, s."""
+
+
+def spoke_specs() -> list[SimSpec]:
+    """The ``spokes`` suite's runs (module docstring), each at current gain 1 (the suite
+    scores each at every gain of :data:`SPOKES_GAINS`, :func:`suite_runs`)."""
+    shapes = [
+        (spokes, case, speed)
+        for spokes in SPOKE_COUNTS
+        for case in ("rover-tripod", "rover-sync")
+        for speed in SPOKES_SPEEDS_RAD_S
+        for _ in range(SPOKES_SEEDS)
+    ]
+    return [
+        SimSpec(
+            name=f"n{k:03d}_{case}_{spokes}-spokes_{speed:g}rad-s",
+            case=case,
+            speed_rad_s=speed,
+            duration_s=SPOKES_DURATION_S,
+            seed=9700 + k,
+            spoke_count=spokes,
+        )
+        for k, (spokes, case, speed) in enumerate(shapes)
+    ]
+
+
 def suite_runs(name: str, *, probe_seed: int = PROBE_SEED) -> list[SimSpec]:
     """Every run of suite ``name``, each at the current gain it is scored at."""
     if name == "benchmark":
@@ -177,6 +219,8 @@ def suite_runs(name: str, *, probe_seed: int = PROBE_SEED) -> list[SimSpec]:
         return [
             dataclasses.replace(s, current_gain=g) for s in slope_specs() for g in CURRENT_GAINS
         ]
+    if name == "spokes":
+        return [dataclasses.replace(s, current_gain=g) for s in spoke_specs() for g in SPOKES_GAINS]
     raise RimlessError(f"suite: must be one of {', '.join(SUITES)}, got {name!r}")
 
 
@@ -349,9 +393,16 @@ def _gain_key(name: str, spec: SimSpec) -> str | None:
     # the pool a run is scored in (None: not scored, a benchmark run that does not drive)
     if name == "slopes":
         return f"{spec.current_gain:g}"
+    if name == "spokes":
+        gait = spec.case.removeprefix("rover-")
+        return f"{spec.current_gain:g}, {spec.spoke_count} spokes, {gait}"
     if name != "benchmark":
         return "own"
     return f"{spec.current_gain:g}" if spec.case in DRIVING_CASES else None
+
+
+ALWAYS_CONTACT = "always-contact"
+"""``--method`` of the trivial baseline: contact on every sample (module docstring)."""
 
 
 def _detect(
@@ -360,6 +411,9 @@ def _detect(
     spec, path, method, online, settings, perturbation = job
     apply_settings(settings)
     rec = _recording(path, spec, perturbation)
+    if method == ALWAYS_CONTACT:
+        ones = {m: np.ones(len(rec.time_s)) for m in rec.motor_ids}
+        return run_key(spec), ones, ones
     res = detect(rec, method=method, online=online, params=spec.params(load_params()))
     contact = {m: np.asarray(v) for m, v in res.contact.items()}
     probability = {m: np.asarray(v) for m, v in res.probability.items()}
@@ -603,10 +657,16 @@ def layer_lines(label: str, counts: Any) -> list[str]:
 
 
 def _line(label: str, m: dict[str, Any]) -> str:
+    def fmt(key: str, spec: str) -> str:
+        # (a figure with nothing to count, e.g. the latency with no touchdown matched: "-")
+        value = m[key]
+        return "-" if value is None else format(value, spec)
+
     return (
-        f"{label}: accuracy {m['accuracy']:.4f}  F1 {m['f1']:.4f}  "
-        f"touchdown recall {m['touchdown_recall']:.3f}  false {m['false_touchdown_rate']:.3f}  "
-        f"latency {m['latency_ms_median']:.0f} / {m['latency_ms_p95']:.0f} ms"
+        f"{label}: accuracy {fmt('accuracy', '.4f')}  F1 {fmt('f1', '.4f')}  "
+        f"touchdown recall {fmt('touchdown_recall', '.3f')}  "
+        f"false {fmt('false_touchdown_rate', '.3f')}  "
+        f"latency {fmt('latency_ms_median', '.0f')} / {fmt('latency_ms_p95', '.0f')} ms"
     )
 
 

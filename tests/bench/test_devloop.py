@@ -66,6 +66,22 @@ def test_slopes_run_both_gaits_up_and_down_at_both_gains(devloop: ModuleType) ->
     assert {devloop._gain_key("slopes", s) for s in runs} == {f"{g:g}" for g in CURRENT_GAINS}
 
 
+def test_spokes_run_both_gaits_at_every_spoke_count_and_gain(devloop: ModuleType) -> None:
+    runs = devloop.suite_runs("spokes")
+    assert len(runs) == len(devloop.SPOKES_GAINS) * len(devloop.spoke_specs())
+    assert len({devloop.run_key(s) for s in runs}) == len(runs)
+    assert {s.spoke_count for s in runs} == set(devloop.SPOKE_COUNTS)
+    assert {s.speed_rad_s for s in runs} == set(devloop.SPOKES_SPEEDS_RAD_S)
+    assert {s.case for s in runs} == {"rover-tripod", "rover-sync"}
+    assert all(s.terrain is None and s.slope_rad == 0.0 for s in runs)
+    # the same physics at every gain: one seed per run, whatever its gain
+    seeds = {(s.name, s.seed) for s in runs}
+    assert len(seeds) == len(devloop.spoke_specs()) == len({name for name, _ in seeds})
+    keys = {devloop._gain_key("spokes", s) for s in runs}
+    assert "0.1, 5 spokes, tripod" in keys
+    assert len(keys) == len(devloop.SPOKES_GAINS) * len(devloop.SPOKE_COUNTS) * 2
+
+
 def test_a_cache_holds_runs_of_one_controller_rate(devloop: ModuleType, tmp_path: Path) -> None:
     cache = tmp_path / "cache"
     devloop._claim_rate(cache, 100.0)
@@ -206,6 +222,30 @@ def test_layer_errors_split_the_scored_samples_and_errors_of_the_scores(
     for name in (*devloop.LAYER_NAMES, "reversed motion"):
         assert f"  {name} " in out
     assert devloop.main(["layers", "probe", "--cache", str(tmp_path / "none")]) == 2
+
+
+def test_always_contact_scores_the_truths_contact_share(
+    devloop: ModuleType, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """The trivial baseline (``--method always-contact``): its accuracy is the share of the
+    scored samples in contact, and it finds no touchdown."""
+    import numpy as np
+
+    from rimless.io import read_recording
+
+    monkeypatch.setattr(devloop, "suite_runs", _tiny_runs)
+    assert devloop.main(["simulate", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
+    scores = devloop.score_suite("benchmark", cache=tmp_path, method="always-contact", jobs=1)
+    rec = read_recording(tmp_path / "benchmark" / "t1_rover-tripod@1.h5")
+    share = np.mean(
+        np.concatenate(
+            [rec.ground_truth_contact[m][rec.observable(m)] for m in rec.ground_truth_contact]
+        )
+    )
+    got = scores.pooled["1"]
+    assert got["accuracy"] == pytest.approx(share)
+    assert got["touchdowns_matched"] == 0
+    assert got["touchdowns_false"] == 0
 
 
 def test_scoring_an_uncached_suite_says_how_to_simulate_it(
