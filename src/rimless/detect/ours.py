@@ -365,6 +365,8 @@ class OursCore:
             pos = pos_all[k]
             vel = vel_all[k]
             en = en_all[k]
+            # 1. the ripple removed; the angle turned and the noise (docs/detection.md, ours,
+            # In brief: the steps of one sample in this order)
             cur = ripple.process_row(cur_all[k], pos, en)[0]
             dphi = [0.0] * m
             sigma = [0.0] * m
@@ -388,6 +390,7 @@ class OursCore:
                     q, q_count[i] = track_median(q, q_count[i], abs(c - cur_prev[i]))
                     q_d[i] = q
                 sigma[i] = q * sig_of_q
+            # 2. the warm-up (rimless.detect.warmup), while a wheel's air level is not known
             warmup = self.warmup
             if warmup.active:
                 for i in warmup.step(
@@ -410,6 +413,7 @@ class OursCore:
             ev_cross = [False] * m
             zones = [0.0] * m
             followed = [False] * m
+            # 3. the state machine on the residual sgn(w) (I - b)
             for i in wheels:
                 e = en[i]
                 v = vel[i]
@@ -522,10 +526,13 @@ class OursCore:
                 filt[k, i] = d * y + b
                 free[k, i] = b
                 cont[k, i] = b + d * amp
+            # 4. the gait-phase map learns and tests the sample (and whether the other wheels
+            # carry the load while this one is at its lowest)
             self._load_share(x, en, dphi)
             pmap.step(
                 pos, dphi, self.direction, x, sigma, self.amp, level, en, [not w for w in warm]
             )
+            # 5. publish: the map where usable, else the warm-up or the machine; the probability
             for i in wheels:
                 if not en[i]:
                     prob[k, i] = self.p_pub[i]
@@ -603,6 +610,7 @@ class OursCore:
                 )
                 self.p_pub[i] = p_i
                 prob[k, i] = p_i
+            # (once per spoke period turned, one wheel a tick: a locked air level freed)
             self._unlock(dphi)
             contact[k] = self.z_pub
         self.last_layers = layers
