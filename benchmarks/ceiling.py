@@ -235,7 +235,7 @@ def fit_predict(
     )
     return [
         {
-            m: (model.predict(_columns(run, m, variant)) > 0.5).astype(np.uint8)
+            m: (np.asarray(model.predict(_columns(run, m, variant))) > 0.5).astype(np.uint8)
             for m in run.rec.motor_ids
         }
         for run in test
@@ -300,7 +300,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         speed=args.speed,
         progress=lambda s: print(s, file=sys.stderr, flush=True),
     )
-    keys = ("accuracy", "f1", "touchdown_recall", "false_touchdown_rate")
+    keys: tuple[str, ...] = ("accuracy", "f1", "touchdown_recall", "false_touchdown_rate")
     keys += ("latency_ms_median", "latency_ms_p95")
     print("| ceiling | gain | " + " | ".join(keys) + " |")
     print("|---" * (len(keys) + 2) + "|")
