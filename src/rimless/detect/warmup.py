@@ -131,16 +131,16 @@ class WarmUp:
     ) -> None:
         m = wheels
         self.period = 2.0 * math.pi / spoke_count
-        self.dt = float(delta_s)
         self._sin_pin = math.sin(math.pi / spoke_count)
         self._k_sigma = k_sigma
         self._band_fraction = band_fraction
         self._quantile = amplitude_quantile
-        # the windows in samples at this rate
-        self._max = max(round(_WARM_MAX_S / self.dt), 4 * _FLAT_MIN)
-        self._flat_history = max(round(_FLAT_HISTORY_S / self.dt), 2 * _FLAT_MIN)
+        # the windows in samples at this rate (delta_s: the sample period, s)
+        dt = float(delta_s)
+        self._max = max(round(_WARM_MAX_S / dt), 4 * _FLAT_MIN)
+        self._flat_history = max(round(_FLAT_HISTORY_S / dt), 2 * _FLAT_MIN)
         self._neg_samples = negative_samples
-        self._provisional_rows = max(round(_PROVISIONAL_S / self.dt), negative_samples)
+        self._provisional_rows = max(round(_PROVISIONAL_S / dt), negative_samples)
         self.warm = [True] * m
         self.active = True
         self.z = [1] * m
