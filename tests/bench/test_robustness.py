@@ -91,6 +91,18 @@ def test_offset_and_spread_are_affine_per_wheel_and_seeded(rec: Recording) -> No
     )
 
 
+def test_friction_adds_its_current_in_the_direction_of_rotation(rec: Recording) -> None:
+    out = robustness.add_friction(rec, friction_a=0.28)
+    _unchanged_but_current(rec, out)
+    for m in rec.motor_ids:
+        added = out.motors[m].current_a - rec.motors[m].current_a
+        speed = rec.motors[m].velocity_rad_s
+        fast = np.abs(speed) > 0.1  # (tanh(w / 0.02 rad/s) is 1 to 1e-4 there)
+        assert fast.any()
+        np.testing.assert_allclose(added[fast], 0.28 * np.sign(speed[fast]), atol=1e-3)
+        assert np.all(np.abs(added) <= 0.28 + 1e-12)
+
+
 def test_red_noise_has_the_pole_as_its_lag_one_correlation() -> None:
     long = synthetic_recording(gait="free", duration_s=120.0, seed=1)
     out = robustness.add_red_noise(long, std_a=0.03, pole=0.8, seed=2)

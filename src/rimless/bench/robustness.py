@@ -3,7 +3,9 @@
 The simulator has one sensor model (noise, ripple, offset, gain spread, jitter, dropped samples:
 :mod:`rimless.sim.sensor`). A rover's controller may report something else: a current averaged
 by the drive, quantised to its resolution, with another offset on each wheel, noise that is not
-white, isolated spikes, a slower log, an angle wrapped to one turn. :data:`PERTURBATIONS` are
+white, isolated spikes, a slower log, an angle wrapped to one turn; and its drive may have more
+friction than the simulator's, whose current is the motor's datasheet no-load current in the
+direction of rotation. :data:`PERTURBATIONS` are
 plain functions ``Recording -> Recording`` that do one such thing each;
 :func:`measure_robustness` applies every one to the benchmark suite's driving runs
 (:data:`rimless.bench.quality.DRIVING_CASES`) at current gain 1 and 0.1 and scores our detector
@@ -13,7 +15,7 @@ not the simulator's.
 
 Amplitudes: a noise amplitude and a quantisation step are the sensor's, in reported amperes,
 the same at both gains (the simulator's own noise is too); an offset or an offset spread is a
-shift of winding current, so it is scaled by the run's current gain.
+shift of winding current, so it is scaled by the run's current gain; so is a friction current.
 """
 
 from __future__ import annotations
@@ -29,10 +31,12 @@ from scipy.signal import lfilter, lfilter_zi
 from rimless.bench import quality
 from rimless.bench.report import Section
 from rimless.detect import detect
+from rimless.model.drive import DEFAULT_VELOCITY_SCALE_RAD_S
 from rimless.recording import MotorTrace, Recording
 
 __all__ = [
     "DECIMATION",
+    "FRICTION_A",
     "LOW_PASS_TIME_CONSTANT_S",
     "OFFSET_A",
     "PERTURBATIONS",
@@ -45,6 +49,7 @@ __all__ = [
     "SPREAD_GAIN_FRACTION",
     "SPREAD_OFFSET_A",
     "Perturbation",
+    "add_friction",
     "add_red_noise",
     "add_spikes",
     "decimate",
@@ -97,6 +102,21 @@ def low_pass_current(rec: Recording, *, time_constant_s: float) -> Recording:
 def offset_current(rec: Recording, *, offset_a: float) -> Recording:
     """Every wheel's current shifted by ``offset_a``, A (a sensor zero off by that much)."""
     return _with_currents(rec, {m: t.current_a + offset_a for m, t in rec.motors.items()})
+
+
+def add_friction(rec: Recording, *, friction_a: float) -> Recording:
+    """Every wheel's current plus a Coulomb friction current of ``friction_a`` (A) in the
+    direction of rotation, ``friction_a tanh(w / w_s)`` with ``w`` the recorded wheel speed and
+    ``w_s`` :data:`rimless.model.drive.DEFAULT_VELOCITY_SCALE_RAD_S` (rad/s), as the simulator
+    adds its own (:mod:`rimless.sim.engine`): a drive whose gearbox and seals need more
+    torque than the motor's no-load current. The simulator's friction does not act on the motion
+    (its current is computed from the drive torque), so this is the same physics with a stiffer
+    drive."""
+    out = {}
+    for m, t in rec.motors.items():
+        speed = np.asarray(t.velocity_rad_s, dtype=np.float64)
+        out[m] = t.current_a + friction_a * np.tanh(speed / DEFAULT_VELOCITY_SCALE_RAD_S)
+    return _with_currents(rec, out)
 
 
 def spread_sensors(
@@ -223,6 +243,13 @@ the sensor's; half SCOUT's contact current at gain 1, five times it at gain 0.1)
 SPIKE_PROBABILITY = 0.002
 """Fraction of the samples the ``spikes`` perturbation hits (one in 500: each wheel's current
 glitches about every 5 s at 100 Hz)."""
+FRICTION_A = 0.28
+"""Extra Coulomb friction current of the ``friction`` perturbation, A of winding current (times
+the run's current gain): four times SCOUT's motor no-load current (0.069 A, the maxon RE 40
+datasheet, ``scout.toml``), so the drive's friction current is five times the motor's alone,
+0.35 A, about a sixth of the peak gravity current at the nominal load (ERRATA scale check:
+about 2 A). A gearbox's own no-load losses come on top of the motor's; the size is chosen, not
+measured."""
 DECIMATION = 2
 """The ``50Hz`` perturbation keeps every this-many-th sample (100 Hz -> 50 Hz)."""
 
@@ -263,6 +290,11 @@ PERTURBATIONS: tuple[Perturbation, ...] = (
         lambda r, g, s: add_spikes(
             r, amplitude_a=SPIKE_AMPLITUDE_A, probability=SPIKE_PROBABILITY, seed=s
         ),
+    ),
+    Perturbation(
+        "friction",
+        f"a drive friction current of {FRICTION_A:g} A x gain more, in the direction of rotation",
+        lambda r, g, s: add_friction(r, friction_a=FRICTION_A * g),
     ),
     Perturbation(
         "50Hz",
