@@ -126,6 +126,70 @@ def test_ours_warm_up_does_not_end_at_a_common_stance_end_lifted_by_an_offset() 
         assert res.contact[m][seen].mean() >= 0.99, (m, res.contact[m][seen].mean())
 
 
+def test_ours_warm_up_does_not_end_at_a_common_stance_end_lifted_by_friction() -> None:
+    """A slow synchronous gait (always in contact) whose drive needs 0.84 A more friction
+    current (the ``friction`` perturbation at current gain 3): the rear wheels' stances end
+    flat, at about zero, which the zero rule takes for the air. Every other wheel is below its
+    warm-up median then: the front four by 0.33-0.73 of their spread, the other rear wheel by
+    0.17-0.19. With ``WARM_LOAD_SPREADS`` at 0.25 spreads the two rear wheels were published
+    air for a third of the run (0.656 in contact)."""
+    from rimless.bench.robustness import FRICTION_A, add_friction
+    from rimless.detect import detect
+    from rimless.sim import suite
+
+    spec = next(s for s in suite("generalization") if s.name == "gen06_rover-sync_base_0.5")
+    rec = spec.run(params=load_params(None))
+    rec = add_friction(rec, friction_a=FRICTION_A * spec.current_gain)
+    res = detect(rec, method="ours", online=True, params=spec.params(load_params(None)))
+    for m in rec.motor_ids:
+        seen = rec.observable(m)
+        assert rec.ground_truth_contact[m][seen].mean() > 0.99
+        assert res.contact[m][seen].mean() >= 0.99, (m, res.contact[m][seen].mean())
+
+
+def test_ours_recalls_each_directions_air_level_at_a_reversal() -> None:
+    """The machine's air level is kept per direction of rotation: the friction current turns
+    with the wheel, so the level followed while turning backwards is off by twice it going
+    forwards. A free wheel driven forwards, backwards and forwards again (0.3 A of friction,
+    offset -0.05 A): at the second reversal the level it held going forwards is back. (Its
+    backward level is set by hand here: at the first reversal there is none to recall, the air
+    is then 2 x 0.3 A above the band, and the machine calls it contact throughout;
+    ``docs/detection-log.md``, 2026-12-25.)"""
+    params = load_params(None)
+    rate, seg = 100.0, 600
+    speed = np.concatenate(
+        [
+            np.linspace(0.0, 2.0, 50),
+            np.full(seg, 2.0),
+            np.linspace(2.0, -2.0, 80),
+            np.full(seg, -2.0),
+            np.linspace(-2.0, 2.0, 80),
+            np.full(seg, 2.0),
+        ]
+    )
+    n = speed.size
+    pos = np.cumsum(speed) / rate
+    cur = -0.05 + 0.3 * np.tanh(speed / 0.02) + np.random.default_rng(0).normal(0.0, 0.02, n)
+    block = StreamInput(cur[:, None], pos[:, None], speed[:, None], np.ones((n, 1), bool))
+    deadband = 0.05  # (rad/s: the direction is taken outside it)
+    back = int(np.flatnonzero((speed[:-1] > -deadband) & (speed[1:] < -deadband))[0]) + 1
+    ahead = int(np.flatnonzero((speed[:-1] < deadband) & (speed[1:] > deadband))[-1]) + 1
+    core = OursCore(params, ["01"], delta_s=1.0 / rate)
+    core.process(block.rows(0, back))
+    assert not core.warm[0]
+    forwards = core.b[0]
+    core.process(block.rows(back, back + 1))
+    assert core.direction[0] == -1.0
+    assert core.b_turning[0] == [forwards, None]
+    core.b[0] = -0.05 - 0.3  # (as if followed in the backward air)
+    core.process(block.rows(back + 1, ahead + 1))
+    assert core.direction[0] == 1.0
+    held = core.b_turning[0][1]
+    assert held is not None
+    assert abs(held + 0.35) < 0.01
+    assert abs(core.b[0] - forwards) < 0.01
+
+
 def test_ours_holds_a_stance_whose_current_comes_back_into_the_band_briefly() -> None:
     """The state machine's liftoff from below waits ``LIFTOFF_CONFIRM_S``: a stance whose
     current is back at the air level for 30 ms between two stretches of its negative end (the

@@ -289,6 +289,12 @@ class OursCore:
             amplitude_quantile=AMPLITUDE_QUANTILE,
         )
         self.b = [0.0] * m
+        # each wheel's air level as last followed while turning forwards / backwards (None: not
+        # yet), recalled at a reversal: the friction current turns with the wheel, so one
+        # direction's level is off by twice it in the other (benchmark driving cases under the
+        # `friction` perturbation, gain 1 / 0.1: 0.9025 / 0.8772 -> 0.9084 / 0.8790; unperturbed
+        # 0.9214 / 0.8823 -> 0.9215 / 0.8815; docs/detection-log.md, 2026-12-25, 07:20-10:20 UTC)
+        self.b_turning: list[list[float | None]] = [[None, None] for _ in range(m)]
         self.q_d = [0.0] * m  # median |dI|
         self.q_count = [0.0] * m
         self.amp = [0.0] * m
@@ -418,7 +424,14 @@ class OursCore:
                 e = en[i]
                 v = vel[i]
                 if abs(v) > _DIRECTION_DEADBAND_RAD_S:
-                    self.direction[i] = 1.0 if v > 0.0 else -1.0
+                    new_d = 1.0 if v > 0.0 else -1.0
+                    if new_d != self.direction[i] and not warm[i] and e:
+                        held = self.b_turning[i]
+                        held[self.direction[i] < 0.0] = self.b[i]
+                        recalled = held[new_d < 0.0]
+                        if recalled is not None:
+                            self.b[i] = recalled
+                    self.direction[i] = new_d
                 d = self.direction[i]
                 c = cur[i]
                 b = self.b[i]

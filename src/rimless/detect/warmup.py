@@ -82,7 +82,7 @@ FLAT_AIR_STRUCTURE = 0.15
 """Flat: its fitted variation plus K_SIGMA standard errors below this fraction of the
 structure seen, per quarter period of stretch (a contact curve turns by ~0.3 of its amplitude
 over a quarter period)."""
-WARM_LOAD_SPREADS = 0.25
+WARM_LOAD_SPREADS = 0.0
 """Warm-up: a flat stretch is not the air while every other wheel's current is below its warm-up
 median by more than this many of its spreads (its AMPLITUDE_QUANTILE deviation from the
 median; :meth:`WarmUp._all_low`): the rover's weight is on some foot at every instant, so a
@@ -91,7 +91,15 @@ its level. The zero rule beside it (a level not significantly below zero) hinges
 sensor's offset: under a common offset of +0.3 A x gain the flat negative ends of bench18 at
 gain 1 (synchronous, always in contact; wheels 05 and 06, the other wheels 0.29 to 0.62 spreads
 below their medians) were above zero, taken as the air, and its accuracy fell 0.999 -> 0.957;
-with this test 0.999. At 0.5 they passed. The converse (another wheel well above its median:
+with this test 0.999. At 0.5 they passed. 0 since 2026-12-25 (below the median at all): a
+drive with more friction (``rimless.bench.robustness``'s ``friction``, 0.84 A more at gain 3)
+lifts a slow synchronous gait's flat stance ends to zero as well, and there the other rear
+wheel, as flat, is only 0.17-0.19 spreads below its median (gen06's rear wheels 0.656 -> 0.999
+in contact); every devloop suite unperturbed, and under ``offset-0.3A``, is unchanged to the
+fourth digit but spokes (two runs' false touchdowns fewer); under ``friction`` generalization
+0.9072 -> 0.9195, slopes at gain 1 0.9393 -> 0.9505 (false touchdowns 0.123 -> 0.063),
+benchmark at gain 1 0.9015 -> 0.9025 (``docs/detection-log.md``, 2026-12-25, 07:20-10:20 UTC).
+The converse (another wheel well above its median:
 the air even below zero) is no test: under -0.3 A x gain the air stretches the zero rule
 rejected showed 0.07 to 0.84 spreads, stances' flat negative ends 0.72 to 1.2
 (``docs/detection-log.md``, 2026-12-24, 20-22 UTC)."""
