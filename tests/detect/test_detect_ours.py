@@ -108,38 +108,46 @@ def test_ours_warm_up_reference_spans_the_period_turned_at_a_slow_wheel() -> Non
             assert res.contact[m][seen].mean() >= 0.96, (seed, m, res.contact[m][seen].mean())
 
 
-def test_ours_warm_up_does_not_end_at_a_common_stance_end_lifted_by_an_offset() -> None:
-    """A five-spoke synchronous gait (always in contact) whose current sensor reads 0.3 A high:
-    the stances' flat negative ends are above zero, so the warm-up's zero rule no longer refuses
-    them as the air; every wheel being low together does (``WARM_LOAD_SPREADS``; without it two
-    wheels published air gaps and the run's accuracy was 0.957)."""
+def _lift_by_offset(rec: Recording, gain: float) -> Recording:
     from rimless.bench.robustness import offset_current
-    from rimless.detect import detect
-    from rimless.sim import suite
 
-    spec = next(s for s in suite("benchmark") if s.name == "bench18_rover-sync")
-    rec = offset_current(spec.run(params=load_params(None)), offset_a=0.3)
-    res = detect(rec, method="ours", online=True, params=spec.params(load_params(None)))
-    for m in rec.motor_ids:
-        seen = rec.observable(m)
-        assert rec.ground_truth_contact[m][seen].mean() > 0.99
-        assert res.contact[m][seen].mean() >= 0.99, (m, res.contact[m][seen].mean())
+    return offset_current(rec, offset_a=0.3)
 
 
-def test_ours_warm_up_does_not_end_at_a_common_stance_end_lifted_by_friction() -> None:
-    """A slow synchronous gait (always in contact) whose drive needs 0.84 A more friction
-    current (the ``friction`` perturbation at current gain 3): the rear wheels' stances end
-    flat, at about zero, which the zero rule takes for the air. Every other wheel is below its
-    warm-up median then: the front four by 0.33-0.73 of their spread, the other rear wheel by
-    0.17-0.19. With ``WARM_LOAD_SPREADS`` at 0.25 spreads the two rear wheels were published
-    air for a third of the run (0.656 in contact)."""
+def _lift_by_friction(rec: Recording, gain: float) -> Recording:
     from rimless.bench.robustness import FRICTION_A, add_friction
+
+    return add_friction(rec, friction_a=FRICTION_A * gain)
+
+
+@pytest.mark.parametrize(
+    ("suite_name", "run", "lift"),
+    [
+        ("benchmark", "bench18_rover-sync", _lift_by_offset),
+        ("generalization", "gen06_rover-sync_base_0.5", _lift_by_friction),
+    ],
+    ids=["offset", "friction"],
+)
+def test_ours_warm_up_does_not_end_at_a_common_stance_end_lifted_above_zero(
+    suite_name: str, run: str, lift: Any
+) -> None:
+    """Synchronous gaits (always in contact) whose stances' flat negative ends are lifted to
+    zero or above, so that the warm-up's zero rule no longer refuses them as the air; every
+    other wheel being below its warm-up median meanwhile does (``WARM_LOAD_SPREADS``).
+
+    - offset: five spokes, the current sensor reading 0.3 A high. Without the rule two wheels
+      published air gaps and the run's accuracy was 0.957.
+    - friction: 0.5 rad/s at current gain 3 with 0.84 A more drive friction (the ``friction``
+      perturbation). The rear wheels' stance ends are flat at about zero; the front four are
+      0.33-0.73 of their spread below their medians then, the other rear wheel 0.17-0.19. With
+      ``WARM_LOAD_SPREADS`` at 0.25 spreads the rear wheels were published air for a third of
+      the run (0.656 in contact).
+    """
     from rimless.detect import detect
     from rimless.sim import suite
 
-    spec = next(s for s in suite("generalization") if s.name == "gen06_rover-sync_base_0.5")
-    rec = spec.run(params=load_params(None))
-    rec = add_friction(rec, friction_a=FRICTION_A * spec.current_gain)
+    spec = next(s for s in suite(suite_name) if s.name == run)
+    rec = lift(spec.run(params=load_params(None)), spec.current_gain)
     res = detect(rec, method="ours", online=True, params=spec.params(load_params(None)))
     for m in rec.motor_ids:
         seen = rec.observable(m)
