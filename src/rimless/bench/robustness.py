@@ -31,7 +31,7 @@ from scipy.signal import lfilter, lfilter_zi
 from rimless.bench import quality
 from rimless.bench.report import Section
 from rimless.detect import detect
-from rimless.model.drive import DEFAULT_VELOCITY_SCALE_RAD_S
+from rimless.detect.modelterms import friction_terms
 from rimless.recording import MotorTrace, Recording
 
 __all__ = [
@@ -106,16 +106,16 @@ def offset_current(rec: Recording, *, offset_a: float) -> Recording:
 
 def add_friction(rec: Recording, *, friction_a: float) -> Recording:
     """Every wheel's current plus a Coulomb friction current of ``friction_a`` (A) in the
-    direction of rotation, ``friction_a tanh(w / w_s)`` with ``w`` the recorded wheel speed and
-    ``w_s`` :data:`rimless.model.drive.DEFAULT_VELOCITY_SCALE_RAD_S` (rad/s), as the simulator
-    adds its own (:mod:`rimless.sim.engine`): a drive whose gearbox and seals need more
+    direction of rotation, ``friction_a tanh(w / w_s)`` with ``w`` the recorded wheel speed (the
+    model's friction regressor, :func:`rimless.detect.modelterms.friction_terms`), as the
+    simulator adds its own (:mod:`rimless.sim.engine`): a drive whose gearbox and seals need more
     torque than the motor's no-load current. The simulator's friction does not act on the motion
     (its current is computed from the drive torque), so this is the same physics with a stiffer
     drive."""
     out = {}
     for m, t in rec.motors.items():
-        speed = np.asarray(t.velocity_rad_s, dtype=np.float64)
-        out[m] = t.current_a + friction_a * np.tanh(speed / DEFAULT_VELOCITY_SCALE_RAD_S)
+        smooth_sign, _ = friction_terms(t.velocity_rad_s)
+        out[m] = t.current_a + friction_a * smooth_sign
     return _with_currents(rec, out)
 
 
