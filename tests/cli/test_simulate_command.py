@@ -52,6 +52,15 @@ def test_simulate_on_a_slope(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     assert not (tmp_path / "x.h5").exists()
 
 
+def test_simulate_driven_by_an_operator(tmp_path: Path) -> None:
+    out = tmp_path / "lifted.h5"
+    args = ["simulate", "rover-lifted", "--commands", "operator", "--duration", "8", "--seed", "2"]
+    assert main([*args, "-o", str(out)]) == 0
+    assert read_recording(out).attrs["commands"] == "operator"
+    with pytest.raises(SystemExit):
+        main(["simulate", "rover-lifted", "--commands", "gamepad", "-o", str(tmp_path / "x.h5")])
+
+
 def test_simulate_usage_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = str(tmp_path / "x.h5")
     assert main(["simulate", "-o", out]) == 2

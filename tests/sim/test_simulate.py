@@ -218,6 +218,35 @@ def test_five_spokes_and_rough_terrain() -> None:
     assert all(rec.ground_truth_contact[w].any() for w in rec.motor_ids)
 
 
+def _commands(rec: Recording, wheel_id: str) -> np.ndarray:
+    # the commanded velocity while the drive is enabled, rad/s
+    trace = rec.motors[wheel_id]
+    assert trace.velocity_command_rad_s is not None
+    return np.asarray(trace.velocity_command_rad_s[trace.enabled], dtype=np.float64)
+
+
+def test_an_operator_drives_any_case_with_stops_reversals_and_speed_changes() -> None:
+    """``commands="operator"``: the random commands of ``rover-rough`` (Protocol A case 5) for any
+    case, e.g. the lifted rover of case 1 driven from a gamepad; each case's own default is kept
+    (and recorded in the ``commands`` attr)."""
+    rec = simulate("rover-lifted", commands="operator", duration_s=30.0, seed=3, sensor=IDEAL)
+    assert rec.attrs["commands"] == "operator"
+    cmd = _commands(rec, "01")
+    assert (cmd < 0.0).any()
+    assert (cmd > 0.0).any()
+    assert (cmd == 0.0).any()
+    assert len(np.unique(cmd)) >= 4
+    assert not any(rec.ground_truth_contact[w].any() for w in rec.motor_ids)  # in the air
+    wheel = simulate("wheel-free-spin", commands="operator", duration_s=20.0, seed=1)
+    assert len(np.unique(_commands(wheel, "01"))) >= 3
+    assert simulate("rover-lifted", duration_s=1.0).attrs["commands"] == "constant"
+    assert simulate("rover-rough", duration_s=1.0).attrs["commands"] == "operator"
+    steady = simulate("rover-rough", commands="constant", duration_s=2.0, speed_rad_s=1.5)
+    held = _commands(steady, "01")
+    assert held.max() == pytest.approx(1.5)  # (ramped up, then held)
+    assert held.min() >= 0.0
+
+
 def test_bad_arguments_name_the_key() -> None:
     with pytest.raises(ParameterError, match="case"):
         simulate("rover-flying")
@@ -227,6 +256,8 @@ def test_bad_arguments_name_the_key() -> None:
         simulate("wheel-flat", terrain="bumpy")
     with pytest.raises(ParameterError, match="current_gain"):
         simulate("wheel-flat", current_gain=0.0)
+    with pytest.raises(ParameterError, match="commands"):
+        simulate("rover-lifted", commands="gamepad")
     for slope in (0.6, float("nan")):
         with pytest.raises(ParameterError, match="slope_rad"):
             simulate("rover-sync", slope_rad=slope)

@@ -4,7 +4,7 @@
 logs it, with ``ground_truth_contact`` from MuJoCo's contact forces. See ``docs/simulation.md``.
 """
 
-from rimless.sim.cases import CASES, GAITS, ROVER_CASES, WHEEL_CASES, gait_groups
+from rimless.sim.cases import CASES, COMMANDS, GAITS, ROVER_CASES, WHEEL_CASES, gait_groups
 from rimless.sim.config import Compliance, ContactTruth, DriveTuning, Integration
 from rimless.sim.sensor import SensorModel
 from rimless.sim.simulate import MAX_SLOPE_RAD, scale_loads, simulate
@@ -12,6 +12,7 @@ from rimless.sim.suites import SUITES, SimSpec, run_suite, suite
 
 __all__ = [
     "CASES",
+    "COMMANDS",
     "GAITS",
     "MAX_SLOPE_RAD",
     "ROVER_CASES",

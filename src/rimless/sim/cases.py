@@ -17,6 +17,10 @@ The whole rover (Protocol A, table A.1):
 - ``rover-rough``: driving at random on rough ground: speed changes, stops, reversing, turning
   by a left/right speed difference (5).
 
+Every case is commanded a constant speed except ``rover-rough``, which is driven at random
+(the operator's commands, :func:`_random_drive`); ``commands`` chooses either for any case
+(``COMMANDS``): an operator with a gamepad drives the lifted rover of case 1 backwards as well.
+
 Every recording starts and ends with the drives off (standby), as in Protocol A: the drives
 are switched on after ``min(0.5 s, 10 %)`` of the duration and off as long before the end.
 """
@@ -38,6 +42,7 @@ from rimless.sim.terrain import rough_terrain
 
 __all__ = [
     "CASES",
+    "COMMANDS",
     "GAITS",
     "ROVER_CASES",
     "WHEEL_CASES",
@@ -56,6 +61,9 @@ WHEEL_CASES = (
 ROVER_CASES = ("rover-lifted", "rover-bench", "rover-sync", "rover-tripod", "rover-rough")
 CASES = WHEEL_CASES + ROVER_CASES
 GAITS = ("sync", "tripod")
+COMMANDS = ("constant", "operator")
+"""The velocity commands a case can be driven by: the constant speed, or the operator's random
+commands (forward, turns, stops, reversing; Protocol A case 5)."""
 
 #: Wheels tied to the test bench in Protocol A case 2.
 BENCH_BLOCKED = ("01", "06")
@@ -162,10 +170,15 @@ def build_case(
     dt: float,
     compliance: Compliance,
     rng: np.random.Generator,
+    commands: str | None = None,
 ) -> CaseSetup:
-    """The scene, commands and start state of a case (module docstring)."""
+    """The scene, commands and start state of a case (module docstring); ``commands`` one of
+    ``COMMANDS``, default per case."""
     if case not in CASES:
         raise ParameterError(f"case: unknown {case!r} (known: {', '.join(CASES)})")
+    if commands is not None and commands not in COMMANDS:
+        raise ParameterError(f"commands: must be one of {COMMANDS}, got {commands!r}")
+    operator = (commands or ("operator" if case == "rover-rough" else "constant")) == "operator"
     if gait is not None and gait not in GAITS:
         raise ParameterError(f"gait: must be one of {GAITS}, got {gait!r}")
     if not (math.isfinite(speed_rad_s) and abs(speed_rad_s) <= 20.0):
@@ -182,7 +195,9 @@ def build_case(
     r = geo.foot_radius_m
     half_period = math.pi / nsp
     hf, terrain_name = _terrain(case, terrain, seed)
-    attrs: dict[str, str | int | float | bool] = {}
+    attrs: dict[str, str | int | float | bool] = {
+        "commands": "operator" if operator else "constant"
+    }
 
     if case in WHEEL_CASES:
         if gait is not None:
@@ -221,7 +236,10 @@ def build_case(
             crevice=crevice,
             terrain=hf,
         )
-        target = np.full((n, 1), speed_rad_s)
+        if operator:
+            target = _random_drive(rng, n, dt, speed_rad_s, np.zeros(1, dtype=bool))
+        else:
+            target = np.full((n, 1), speed_rad_s)
         attrs["wheel_load_kg"] = load
         return CaseSetup(
             spec=spec,
@@ -256,7 +274,7 @@ def build_case(
         terrain=hf,
     )
     left = np.array([params.rover.wheel(w).side == "left" for w in ids])
-    if case == "rover-rough":
+    if operator:
         target = _random_drive(rng, n, dt, speed_rad_s, left)
     else:
         target = np.full((n, len(ids)), speed_rad_s)

@@ -45,6 +45,7 @@ def simulate(
     case: str,
     *,
     gait: str | None = None,
+    commands: str | None = None,
     speed_rad_s: float = 2.0,
     duration_s: float = 10.0,
     terrain: str | int | None = None,
@@ -65,8 +66,10 @@ def simulate(
     Args:
         case: the case name.
         gait: ``"sync"`` or ``"tripod"`` (rover cases; default per case).
-        speed_rad_s: commanded wheel velocity, rad/s (the random drive's scale for
-            ``rover-rough``).
+        commands: ``"constant"`` (the speed ``speed_rad_s``) or ``"operator"`` (random
+            commands: speed changes, stops, reversing, turns; :data:`rimless.sim.cases.COMMANDS`);
+            default ``"operator"`` for ``rover-rough``, else ``"constant"``.
+        speed_rad_s: commanded wheel velocity, rad/s (the random commands' scale).
         duration_s: recording length, s.
         terrain: ``"flat"``, ``"rough"`` (heightfield from ``seed``) or an integer terrain
             seed; default per case.
@@ -111,6 +114,7 @@ def simulate(
         dt=integration.control_period_s,
         compliance=compliance,
         rng=case_rng,
+        commands=commands,
     )
     sensor = sensor or SensorModel.randomised(sensor_rng)
     true = run_scene(

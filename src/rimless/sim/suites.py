@@ -41,6 +41,8 @@ class SimSpec:
         spoke_count: spokes per wheel, or None for the parameter set's.
         tuning: the motion controller's tuning, or None for the simulator's default.
         compliance: spoke and foot compliance, or None for the simulator's default.
+        commands: ``"constant"``, ``"operator"`` or None (case default;
+            :data:`rimless.sim.cases.COMMANDS`).
     """
 
     name: str
@@ -56,6 +58,7 @@ class SimSpec:
     spoke_count: int | None = None
     tuning: DriveTuning | None = None
     compliance: Compliance | None = None
+    commands: str | None = None
 
     def params(self, base: Params | None = None) -> Params:
         """The parameter set of this run (``base`` or SCOUT, spoke count replaced)."""
@@ -75,6 +78,7 @@ class SimSpec:
         rec = simulate(
             self.case,
             gait=self.gait,
+            commands=self.commands,
             speed_rad_s=self.speed_rad_s,
             duration_s=self.duration_s,
             terrain=self.terrain,

@@ -51,6 +51,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--gait", choices=("sync", "tripod"), default=None, help="rover gait")
     parser.add_argument(
+        "--commands",
+        choices=("constant", "operator"),
+        default=None,
+        help="the velocity commands: the constant --speed, or an operator's at random (speed"
+        " changes, stops, reversing, turns; default operator for rover-rough, else constant)",
+    )
+    parser.add_argument(
         "--speed",
         type=float,
         default=2.0,
@@ -139,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
             raise OutputExistsError(f"{path}: exists (use --force to overwrite)")
     kwargs = {
         "gait": args.gait,
+        "commands": args.commands,
         "speed_rad_s": args.speed,
         "duration_s": args.duration,
         "terrain": args.terrain,
