@@ -30,6 +30,13 @@ directory and scores one detector on them, pooled the way the benchmark pools
     spokes at 1, 2 and 4 rad/s, two runs (seeds) of each, 15 s, every run at current gains
     0.1, 0.3 and 1, scored per gain, spoke count and gait: how the detector fares as the
     spokes multiply and the air phases shorten.
+``operator``
+    :func:`operator_specs`: the lifted rover and the free-spinning wheel (in the air
+    throughout), the tripod and synchronous gaits on flat ground and the wheel on flat ground,
+    each driven by the operator's random commands (speed changes, stops, reversing, turns;
+    ``commands="operator"`` of :func:`rimless.sim.simulate`) at scales 1 and 2.5 rad/s, two
+    runs (seeds) of each, 30 s, every run at current gains 1 and 0.1, scored per gain and case:
+    Protocol A's case 1 driven from a gamepad, and the gaits with stops and reversals.
 
 Each run is detected as ``rimless detect`` does without a calibration (self-calibrating), with
 the run's own rover parameters (:meth:`rimless.sim.SimSpec.params`). ``--set MODULE.NAME=VALUE``
@@ -95,7 +102,7 @@ from rimless.recording import MotorTrace, Recording
 from rimless.sim import SimSpec, suite
 from rimless.sim.config import Compliance, DriveTuning, Integration
 
-SUITES = ("benchmark", "generalization", "probe", "slopes", "spokes")
+SUITES = ("benchmark", "generalization", "probe", "slopes", "spokes", "operator")
 PERTURBATION_NAMES = tuple(p.name for p in PERTURBATIONS)
 PROBE_RUNS = 60
 PROBE_SEED = 20261225
@@ -203,6 +210,38 @@ def spoke_specs() -> list[SimSpec]:
     ]
 
 
+OPERATOR_CASES = ("rover-lifted", "wheel-free-spin", "rover-tripod", "rover-sync", "wheel-flat")
+"""The ``operator`` suite's cases, each driven by the operator's random commands."""
+OPERATOR_SPEEDS_RAD_S = (1.0, 2.5)
+"""The ``operator`` suite's command scales, rad/s."""
+OPERATOR_SEEDS = 2
+"""Runs of each case and speed of the ``operator`` suite, each its own seed."""
+OPERATOR_DURATION_S = 30.0
+"""Length of each ``operator`` run, s."""
+
+
+def operator_specs() -> list[SimSpec]:
+    """The ``operator`` suite's runs (module docstring), each at current gain 1 (the suite
+    scores each at both gains, :func:`suite_runs`)."""
+    shapes = [
+        (case, speed)
+        for case in OPERATOR_CASES
+        for speed in OPERATOR_SPEEDS_RAD_S
+        for _ in range(OPERATOR_SEEDS)
+    ]
+    return [
+        SimSpec(
+            name=f"o{k:02d}_{case}_{speed:g}rad-s",
+            case=case,
+            commands="operator",
+            speed_rad_s=speed,
+            duration_s=OPERATOR_DURATION_S,
+            seed=9900 + k,
+        )
+        for k, (case, speed) in enumerate(shapes)
+    ]
+
+
 def suite_runs(name: str, *, probe_seed: int = PROBE_SEED) -> list[SimSpec]:
     """Every run of suite ``name``, each at the current gain it is scored at."""
     if name == "benchmark":
@@ -221,6 +260,10 @@ def suite_runs(name: str, *, probe_seed: int = PROBE_SEED) -> list[SimSpec]:
         ]
     if name == "spokes":
         return [dataclasses.replace(s, current_gain=g) for s in spoke_specs() for g in SPOKES_GAINS]
+    if name == "operator":
+        return [
+            dataclasses.replace(s, current_gain=g) for s in operator_specs() for g in CURRENT_GAINS
+        ]
     raise RimlessError(f"suite: must be one of {', '.join(SUITES)}, got {name!r}")
 
 
@@ -396,6 +439,8 @@ def _gain_key(name: str, spec: SimSpec) -> str | None:
     if name == "spokes":
         gait = spec.case.removeprefix("rover-")
         return f"{spec.current_gain:g}, {spec.spoke_count} spokes, {gait}"
+    if name == "operator":
+        return f"{spec.current_gain:g}, {spec.case}"
     if name != "benchmark":
         return "own"
     return f"{spec.current_gain:g}" if spec.case in DRIVING_CASES else None

@@ -82,6 +82,22 @@ def test_spokes_run_both_gaits_at_every_spoke_count_and_gain(devloop: ModuleType
     assert len(keys) == len(devloop.SPOKES_GAINS) * len(devloop.SPOKE_COUNTS) * 2
 
 
+def test_operator_runs_every_case_driven_at_random_at_both_gains(devloop: ModuleType) -> None:
+    from rimless.bench.quality import CURRENT_GAINS
+
+    runs = devloop.suite_runs("operator")
+    assert len(runs) == len(CURRENT_GAINS) * len(devloop.operator_specs())
+    assert len({devloop.run_key(s) for s in runs}) == len(runs)
+    assert {s.case for s in runs} == set(devloop.OPERATOR_CASES)
+    assert {s.commands for s in runs} == {"operator"}
+    assert {s.speed_rad_s for s in runs} == set(devloop.OPERATOR_SPEEDS_RAD_S)
+    seeds = {(s.name, s.seed) for s in runs}
+    assert len(seeds) == len(devloop.operator_specs()) == len({name for name, _ in seeds})
+    keys = {devloop._gain_key("operator", s) for s in runs}
+    assert "1, rover-lifted" in keys
+    assert len(keys) == len(CURRENT_GAINS) * len(devloop.OPERATOR_CASES)
+
+
 def test_a_cache_holds_runs_of_one_controller_rate(devloop: ModuleType, tmp_path: Path) -> None:
     cache = tmp_path / "cache"
     devloop._claim_rate(cache, 100.0)
