@@ -155,15 +155,9 @@ def test_ours_warm_up_does_not_end_at_a_common_stance_end_lifted_above_zero(
         assert res.contact[m][seen].mean() >= 0.99, (m, res.contact[m][seen].mean())
 
 
-def test_ours_recalls_each_directions_air_level_at_a_reversal() -> None:
-    """The machine's air level is kept per direction of rotation: the friction current turns
-    with the wheel, so the level followed while turning backwards is off by twice it going
-    forwards. A free wheel driven forwards, backwards and forwards again (0.3 A of friction,
-    offset -0.05 A): at the second reversal the level it held going forwards is back. (Its
-    backward level is set by hand here: at the first reversal there is none to recall, the air
-    is then 2 x 0.3 A above the band, and the machine calls it contact throughout;
-    ``docs/detection-log.md``, 2026-12-25.)"""
-    params = load_params(None)
+def _forwards_backwards_forwards(friction_a: float, seed: int) -> tuple[np.ndarray, StreamInput]:
+    # a free wheel at 100 Hz, offset -0.05 A, noise 0.02 A, driven at 2 rad/s forwards,
+    # backwards and forwards again, 6 s each: its speed and the core's input
     rate, seg = 100.0, 600
     speed = np.concatenate(
         [
@@ -177,8 +171,74 @@ def test_ours_recalls_each_directions_air_level_at_a_reversal() -> None:
     )
     n = speed.size
     pos = np.cumsum(speed) / rate
-    cur = -0.05 + 0.3 * np.tanh(speed / 0.02) + np.random.default_rng(0).normal(0.0, 0.02, n)
-    block = StreamInput(cur[:, None], pos[:, None], speed[:, None], np.ones((n, 1), bool))
+    noise = np.random.default_rng(seed).normal(0.0, 0.02, n)
+    cur = -0.05 + friction_a * np.tanh(speed / 0.02) + noise
+    return speed, StreamInput(cur[:, None], pos[:, None], speed[:, None], np.ones((n, 1), bool))
+
+
+@pytest.mark.parametrize("friction_a", [0.069, 0.3])
+def test_ours_finds_a_free_wheels_air_after_its_first_reversal(friction_a: float) -> None:
+    """A free wheel's first reversal: no air level of the new direction to recall, and the air
+    there is twice the friction current above the level carried over (SCOUT's own no-load
+    current, 0.069 A, is 3.5 noise sigmas). It was published in contact for the whole backward
+    run (every seed, at both frictions); the flat stretch above the carried level
+    (:mod:`rimless.detect.reversal`) sets the level within half a spoke period turned."""
+    params = load_params(None)
+    for seed in (0, 1, 2):
+        speed, block = _forwards_backwards_forwards(friction_a, seed)
+        contact = OursCore(params, ["01"], delta_s=0.01).process(block).contact[:, 0]
+        backward = speed <= -2.0
+        assert contact[backward].mean() < 0.15, (seed, contact[backward].mean())
+        assert not contact[backward][-400:].any()
+        assert not contact[-400:].any()
+
+
+@pytest.mark.parametrize("gain", [1.0, 0.1])
+def test_ours_keeps_a_lifted_rover_driven_by_an_operator_in_the_air(gain: float) -> None:
+    """Protocol A's case 1 driven from a gamepad (MuJoCo, every wheel in the air; the
+    operator's speed changes, stops and reversals): after each wheel's warm-up ours publishes
+    air on at least 0.88 of its samples and 0.8 of every wheel's. It published contact on 0.18
+    and 0.30 of them at gain 1 (seeds 9900 and 3) and 0.17 at gain 0.1 (seed 3): the warm-up's
+    air level taken over the standstill before the first motion (the offset, not the air), the
+    speed loop's braking current at a stop taken for a load driving the wheel and held through
+    the stop, a noise excursion held for the crossing angle of a stance it never showed, and
+    after the first reversal the old direction's level (``docs/detection-log.md``, 2026-12-25,
+    08:18 UTC)."""
+    from rimless.detect.api import stream_input
+    from rimless.detect.ours import LAYER_WARM_UP
+    from rimless.sim import simulate
+
+    params = load_params(None)
+    for seed in (9900, 3):
+        rec = simulate(
+            "rover-lifted",
+            commands="operator",
+            speed_rad_s=1.0,
+            duration_s=30.0,
+            seed=seed,
+            current_gain=gain,
+        )
+        core = OursCore(params, rec.motor_ids, delta_s=0.01)
+        contact = core.process(stream_input(rec)).contact
+        shares = []
+        for j, m in enumerate(rec.motor_ids):
+            assert not rec.ground_truth_contact[m].any()
+            after = rec.observable(m) & (core.last_layers[:, j] != LAYER_WARM_UP)
+            shares.append(float(contact[after, j].mean()))
+        assert float(np.mean(shares)) <= 0.12, (seed, shares)
+        assert max(shares) <= 0.2, (seed, shares)
+
+
+def test_ours_recalls_each_directions_air_level_at_a_reversal() -> None:
+    """The machine's air level is kept per direction of rotation: the friction current turns
+    with the wheel, so the level followed while turning backwards is off by twice it going
+    forwards. A free wheel driven forwards, backwards and forwards again (0.3 A of friction,
+    offset -0.05 A): at the second reversal the level it held going forwards is back. (Its
+    backward level is set by hand here; at the first reversal there is none to recall, the
+    test above.)"""
+    params = load_params(None)
+    rate = 100.0
+    speed, block = _forwards_backwards_forwards(0.3, 0)
     deadband = 0.05  # (rad/s: the direction is taken outside it)
     back = int(np.flatnonzero((speed[:-1] > -deadband) & (speed[1:] < -deadband))[0]) + 1
     ahead = int(np.flatnonzero((speed[:-1] < deadband) & (speed[1:] > deadband))[-1]) + 1

@@ -60,11 +60,13 @@ def test_after_a_liftoff_takes_only_the_upward_step_out_of_a_stance() -> None:
 
 
 def _warm_up(
-    current: np.ndarray, *, speed_rad_s: float, sigma: float
+    current: np.ndarray, *, speed_rad_s: float | np.ndarray, sigma: float
 ) -> tuple[WarmUp, list[int], list[float], list[int]]:
-    # wheels of three spokes at 100 Hz, current (samples, wheels), turning at `speed_rad_s`,
-    # through WarmUp.step until every warm-up has ended: the warm-up, the wheels it reported
-    # ended at a flat stretch, the air levels it set and the sample each warm-up ended at
+    # wheels of three spokes at 100 Hz, current (samples, wheels), turning at `speed_rad_s`
+    # (or at its value of each sample), through WarmUp.step until every warm-up has ended: the
+    # warm-up, the wheels it reported ended at a flat stretch, the air levels it set and the
+    # sample each warm-up ended at
+    speeds = np.broadcast_to(np.asarray(speed_rad_s, dtype=np.float64), current.shape[:1])
     wheels = current.shape[1]
     wu = WarmUp(
         wheels,
@@ -79,7 +81,7 @@ def _warm_up(
     flat: list[int] = []
     ended = [-1] * wheels
     for k, row in enumerate(current.tolist()):
-        dphi = speed_rad_s * 0.01 if k else 0.0
+        dphi = float(speeds[k]) * 0.01 if k else 0.0
         flat += wu.step(
             row,
             [True] * wheels,
@@ -132,3 +134,20 @@ def test_warm_up_of_wheels_on_the_ground_ends_after_one_spoke_period_in_contact(
     assert wu.z == [1, 1]
     for i, k in enumerate(ended):
         assert air_level[i] == pytest.approx(float(np.median(current[: k + 1, i])), abs=0.05)
+
+
+def test_warm_up_takes_the_air_level_from_the_samples_that_turned() -> None:
+    """Drives enabled on a lifted rover that stands for 3 s before the operator drives it: the
+    current at rest is the sensor's offset (-0.05 A), turning it is the offset plus the friction
+    current (+0.03 A). The warm-up's air level is the turning wheel's; over every enabled
+    sample it was near the median of the two, and the whole air read as contact above the band
+    (the devloop's ``operator`` suite, ``docs/detection-log.md``, 2026-12-25, 08:18 UTC)."""
+    rng = np.random.default_rng(7)
+    rest, moving = 300, 400
+    speed = np.concatenate([np.zeros(rest), np.full(moving, 1.3)])
+    level = np.concatenate([np.full(rest, -0.05), np.full(moving, 0.03)])
+    current = np.column_stack([level + rng.normal(0.0, 0.01, speed.size) for _ in range(2)])
+    wu, _, air_level, ended = _warm_up(current, speed_rad_s=speed, sigma=0.01)
+    assert all(rest < k for k in ended)
+    assert air_level == pytest.approx([0.03, 0.03], abs=0.005)
+    assert wu.z == [0, 0]  # (air: no structure at all after half a spoke period turned)

@@ -27,6 +27,7 @@ from rimless.detect.ours import OursCore, decide_again, decide_offline
 from rimless.detect.phasemap import PhaseMap
 from rimless.detect.pooling import align_peer, pool_templates
 from rimless.detect.result import DetectionResult, DetectionTraces
+from rimless.detect.reversal import ReversalLevels
 from rimless.detect.shortcontact import ShortContactFilter, short_contact_filter
 from rimless.detect.stream import DelayLine, StreamingDetector, StreamInput, StreamOutput
 from rimless.detect.template import classify_template, flat_level
@@ -50,6 +51,7 @@ __all__ = [
     "DetectionTraces",
     "OursCore",
     "PhaseMap",
+    "ReversalLevels",
     "ShortContactFilter",
     "StaticCore",
     "StreamInput",

@@ -20,7 +20,9 @@ The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
 - free -> contact when ``y`` is above (touchdown), or below for ``NEGATIVE_S`` (the samples in
   a row spanning it: 3 at 100 Hz) while the wheel turns (a load that drives the wheel, e.g.
   downhill or at start-up; at a standstill a free wheel's current falls from the air level to
-  the sensor's offset);
+  the sensor's offset) and does not brake (its speed ``BRAKE_FRACTION`` below its recent mean:
+  the speed loop's current braking the rotor at an operator's stop, in the air as on the
+  ground);
 - contact -> free, only while the wheel turns (a standing wheel's holding current settles
   into the band as the speed loop's integrator unwinds), when ``y`` enters the band from below
   and stays in it for ``LIFTOFF_CONFIRM_S`` (liftoff; a spoke transfer passes through the band
@@ -31,8 +33,11 @@ The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
   template says air at the angle) times the angle the band needs to be crossed (the
   foot upright: the state is kept while the two hypotheses coincide): the smaller of the
   contact curve's crossing ``2 th / slope`` and twice the angle of the descent that led into the
-  band (from ``2 th`` to ``th``): a current that falls faster than the gravity curve and stays is
-  the load taken over by the other wheels, not the foot passing upright;
+  band (from ``2 th`` to ``th``, or from the touchdown if the residual has not reached ``2 th``
+  since): a current that falls faster than the gravity curve and stays is the load taken over
+  by the other wheels, not the foot passing upright, and an excursion that never showed a
+  stance's curve (noise, the speed loop accelerating a free wheel's rotor) is left after a few
+  times its own length;
 - thresholds scale-free: ``th = max(K_SIGMA sigma_y, BAND_FRACTION A)`` with ``sigma`` the noise
   (median of ``|dI|`` times 1.4826/sqrt 2, a robust standard deviation, tracked online by a
   multiplicative quantile tracker started at the first nonzero ``|dI|``) and
@@ -42,7 +47,10 @@ The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
   within ``BAND_FRACTION A`` (only noisy recordings pay latency);
 - the air level ``b`` starts as the median current over the first spoke period turned (a
   symmetric contact curve and an air phase both have their median at ``b``) and then follows
-  the current in the air, with a memory of ``BASELINE_SPOKES`` spoke periods turned.
+  the current in the air, with a memory of ``BASELINE_SPOKES`` spoke periods turned; one level
+  per direction of rotation (the friction current turns with the wheel), recalled at a
+  reversal, and after a wheel's first reversal, with none to recall, set from a flat stretch
+  above the carried level (:mod:`rimless.detect.reversal`).
 
 The per-sample loop is scalar Python over the wheels (for a handful of motors several times
 faster than numpy calls on arrays of that size).
@@ -118,6 +126,7 @@ from rimless.detect.calibration import WheelCalibration
 from rimless.detect.edges import refine_edges
 from rimless.detect.phasemap import PhaseMap
 from rimless.detect.probability import LAYER_ERROR, contact_probability
+from rimless.detect.reversal import ReversalLevels
 from rimless.detect.stream import StreamInput, StreamOutput
 from rimless.detect.warmup import WarmUp
 from rimless.params import Params
@@ -128,6 +137,7 @@ __all__ = [
     "AMPLITUDE_QUANTILE",
     "BAND_FRACTION",
     "BASELINE_SPOKES",
+    "BRAKE_FRACTION",
     "CONSENSUS_WHEELS",
     "CROSSING_MARGIN",
     "DEEP_FACTOR",
@@ -245,6 +255,12 @@ LOAD_MEMORY_SPOKES = 2.0
 current is at its lowest (:meth:`OursCore._load_share`)."""
 _LOAD_MEAN_S = 0.08  # the currents compared across wheels are averaged over this long, s (so
 # that the largest of the other wheels' is not the largest of their noise)
+_SPEED_MEAN_S = 0.5  # the recent mean speed that braking is measured against, s
+BRAKE_FRACTION = 0.25
+"""A wheel brakes while its speed is more than this fraction below its recent mean (over
+``_SPEED_MEAN_S``): the residual below the band is then the speed loop's current braking the
+rotor, not a load that drives the wheel, and no touchdown (an operator's stop, in the air as on
+the ground)."""
 _DIRECTION_DEADBAND_RAD_S = 0.05
 _TURN_RAD = 2.0 * math.pi
 _QSTEP = 0.02  # relative step of the amplitude's quantile tracker (converged: +-2 % per sample)
@@ -295,6 +311,9 @@ class OursCore:
         # `friction` perturbation, gain 1 / 0.1: 0.9025 / 0.8772 -> 0.9084 / 0.8790; unperturbed
         # 0.9214 / 0.8823 -> 0.9215 / 0.8815; docs/detection-log.md, 2026-12-25, 07:20-10:20 UTC)
         self.b_turning: list[list[float | None]] = [[None, None] for _ in range(m)]
+        # after a first reversal (none to recall), the new direction's air level from a flat
+        # stretch above the carried one (rimless.detect.reversal)
+        self.reversal = ReversalLevels(m, spoke_count=n, k_sigma=K_SIGMA)
         self.q_d = [0.0] * m  # median |dI|
         self.q_count = [0.0] * m
         self.amp = [0.0] * m
@@ -330,6 +349,9 @@ class OursCore:
         self.last_layers = np.zeros((0, m), dtype=np.uint8)
         # whether the other wheels carry the load while a wheel is at its lowest (_load_share)
         self._load_alpha = min(self.dt / _LOAD_MEAN_S, 1.0)
+        # each wheel's recent mean speed (braking: BRAKE_FRACTION below it)
+        self._speed_alpha = min(self.dt / _SPEED_MEAN_S, 1.0)
+        self._speed_mean = [0.0] * m
         self._load_mean = [0.0] * m
         self._load_mean_on = [False] * m
         self._shape: list[tuple[float, float, float] | None] = [None] * m
@@ -431,13 +453,34 @@ class OursCore:
                         recalled = held[new_d < 0.0]
                         if recalled is not None:
                             self.b[i] = recalled
+                            self.reversal.stop(i)
+                        else:
+                            self.reversal.start(i)
                     self.direction[i] = new_d
                 d = self.direction[i]
                 c = cur[i]
-                b = self.b[i]
                 amp = self.amp[i]
                 sg = sigma[i]
                 dp = dphi[i]
+                if self.reversal.watching[i] and e and dp > 0.0 and not warm[i]:
+                    # (the band as the previous sample left it)
+                    th_prev = max(K_SIGMA * sg, BAND_FRACTION * amp)
+                    peers_amp = sorted(self.amp[j] for j in wheels if j != i and not warm[j])
+                    structure = max(amp, peers_amp[len(peers_amp) // 2] if peers_amp else 0.0)
+                    air = self.reversal.step(
+                        i,
+                        dp,
+                        d * c,
+                        held=self.z[i] == 1,
+                        level=d * self.b[i],
+                        band=th_prev,
+                        sigma=sg,
+                        structure=structure,
+                    )
+                    if air is not None:
+                        self.b[i] = d * air
+                        self.z[i] = 0
+                b = self.b[i]
                 buf = self.buf[i]
                 buf.pop()
                 buf.insert(0, d * (c - b))
@@ -496,9 +539,20 @@ class OursCore:
                 # the air level, learnt while moving, to the sensor's offset)
                 turning = abs(v) >= _DIRECTION_DEADBAND_RAD_S
                 lift = z == 1 and in_band and turning and (lift_below or band_rad > timeout)
-                neg = self.neg_count[i] + 1.0 if zone < 0.0 and turning else 0.0
+                # (nor while the wheel brakes, its speed well below its recent mean: the speed
+                # loop's current braking the rotor, in the air as on the ground, is no load)
+                speed = abs(v)
+                mean_speed = self._speed_mean[i]
+                braking = speed < (1.0 - BRAKE_FRACTION) * mean_speed
+                self._speed_mean[i] = mean_speed + self._speed_alpha * (speed - mean_speed)
+                neg = self.neg_count[i] + 1.0 if zone < 0.0 and turning and not braking else 0.0
                 touch = z == 0 and (zone > 0.0 or neg >= self._neg_samples)
                 z_new = 0 if lift else (1 if touch else z)
+                if touch and not lift:
+                    # (the descent into the band is measured from the touchdown at most: a
+                    # stance that never reached 2 th is left after a few times its own length,
+                    # not after the crossing angle of a curve it never showed)
+                    high_rad = 0.0
                 if warm[i]:
                     z_new = z_warm[i]
                 if e:

@@ -14,7 +14,10 @@ no structure at all after half a spoke period turned (a free-spinning wheel: mos
 within the band, or the means of ``_FLAT_MEAN`` samples within ``K_SIGMA`` of their own noise
 around the median; a contact curve turns its gravity term through the window), air. At the end
 of the warm-up ``b`` is the median over the provisional air (if a quarter of the period or
-more), else over the period. The warm-up ends early, in the air, at a flat stretch: the
+more), else over the period. That level, and the provisional decision's reference and spread,
+are taken over the samples in which the wheel turned: at a standstill with the drive enabled a
+free wheel's current is the sensor's offset, without the air's friction current. The warm-up
+ends early, in the air, at a flat stretch: the
 longest of the last ``FLAT_AIR_ANGLES`` of the period turned (a quarter down to a sixteenth,
 in steps of a sixty-fourth: the stretch grows with the air phase) whose quadratic fit varies
 (plus ``K_SIGMA`` standard errors) by less than ``FLAT_AIR_STRUCTURE`` of the structure seen so
@@ -155,6 +158,7 @@ class WarmUp:
         self.turned = [0.0] * m
         self._buf: list[np.ndarray] = []  # every row's current, the newest last
         self._z_buf: list[np.ndarray] = []  # and the provisional decisions before it
+        self._moving_buf: list[np.ndarray] = []  # and whether each wheel turned in it
         self._rows = np.zeros(m, dtype=np.int64)  # rows with the drive enabled, per wheel
         self._in = [0.0] * m  # angle turned inside the provisional band
         self._last = [0.0] * m  # sign of the last provisional excursion out of the band
@@ -188,9 +192,11 @@ class WarmUp:
             self.turned[i] += dphi[i]
         self._buf.append(np.array(current))
         self._z_buf.append(np.array(self.z, dtype=np.uint8))
+        self._moving_buf.append(np.array(enabled) & (np.array(dphi) > 0.0))
         if len(self._buf) > self._max:
             self._buf.pop(0)
             self._z_buf.pop(0)
+            self._moving_buf.pop(0)
         warm = np.array(self.warm)
         self._rows = np.minimum(self._rows + (warm & np.array(enabled)), self._max)
         done = warm & (np.array(self.turned) >= self.period)
@@ -222,6 +228,7 @@ class WarmUp:
             self.active = False
             self._buf = []
             self._z_buf = []
+            self._moving_buf = []
         else:
             self._provisional(np.array(sigma), np.array(dphi), direction)
         return flat
@@ -229,10 +236,16 @@ class WarmUp:
     def _end(self, done: np.ndarray, air_level: list[float], amplitude: list[float]) -> None:
         rows = np.asarray(self._buf)
         states = np.asarray(self._z_buf)
+        moving = np.asarray(self._moving_buf)
         for i in np.flatnonzero(done).tolist():
             n_i = max(int(self._rows[i]), 1)
-            col = rows[-n_i:, i]
-            air = col[states[-n_i:, i] == 0]
+            # (only the rows in which the wheel turned: at a standstill a free wheel's current
+            # is the sensor's offset, without the friction current of the air level)
+            turned = moving[-n_i:, i]
+            if not turned.any():
+                turned = np.ones(turned.shape, dtype=bool)
+            col = rows[-n_i:, i][turned]
+            air = col[states[-n_i:, i][turned] == 0]
             # the median over the provisional air if there is enough of it, else over the period
             # (a symmetric contact curve and an air phase both have their median at b)
             air_level[i] = float(np.median(air if 4 * air.size >= col.size else col))
@@ -361,10 +374,14 @@ class WarmUp:
         # 11-12: 0.858 / 0.870 and 0.932 / 0.973 -> 0.955 / 0.888 and 0.995 / 0.974)
         n = min(window, len(buf))
         stride = -(-n // self._provisional_rows)
-        sparse = np.asarray(buf[len(buf) - n + (n - 1) % stride :: stride])
-        ref = np.median(sparse, axis=0)
+        first = len(buf) - n + (n - 1) % stride
+        sparse = np.asarray(buf[first::stride])
+        # (over the rows in which each wheel turned: at a standstill a free wheel's current is
+        # the sensor's offset, without the air's friction current)
+        ref, spread = _moving_stats(
+            sparse, np.asarray(self._moving_buf[first::stride]), self._quantile
+        )
         d = np.asarray(direction)
-        spread = np.quantile(np.abs(sparse - ref), self._quantile, axis=0)
         k = min(self._neg_samples, rows.shape[0])
         y = d * (rows[-k:].mean(axis=0) - ref)
         th = np.maximum(self._k_sigma * sigma / math.sqrt(k), self._band_fraction * spread)
@@ -392,12 +409,28 @@ class WarmUp:
         ell = min(_FLAT_MEAN, rows.shape[0])
         csum = np.cumsum(rows, axis=0)
         smooth = (csum[ell - 1 :] - np.vstack([np.zeros((1, rows.shape[1])), csum[:-ell]])) / ell
-        smooth_spread = np.quantile(np.abs(smooth - ref), self._quantile, axis=0)
+        turning = np.asarray(self._moving_buf[-rows.shape[0] :])[ell - 1 :]
+        smooth_spread = _moving_stats(smooth - ref, turning, self._quantile, absolute=True)[1]
         flat = ((spread <= th) | (smooth_spread <= self._k_sigma * sigma / math.sqrt(ell))) & (
             np.asarray(self.turned) >= 0.5 * self.period
         )
         z = np.where(out, 1, np.where((warm_in > timeout) | flat | lift, 0, np.asarray(self.z)))
         self.z = [int(v) for v in z.tolist()]
+
+
+def _moving_stats(
+    values: np.ndarray, moving: np.ndarray, quantile: float, *, absolute: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    # per column of `values` (rows, wheels): the median and the `quantile` of the absolute
+    # deviations from it (from 0 if `absolute`), over the rows in which that wheel turned
+    # (`moving`), or over every row if it turned in none of them
+    if moving.all():
+        ref = np.zeros(values.shape[1]) if absolute else np.median(values, axis=0)
+        return ref, np.quantile(np.abs(values - ref), quantile, axis=0)
+    keep = moving | ~moving.any(axis=0)
+    masked = np.where(keep, values, np.nan)
+    ref = np.zeros(values.shape[1]) if absolute else np.nanmedian(masked, axis=0)
+    return ref, np.nanquantile(np.abs(masked - ref), quantile, axis=0)
 
 
 def after_a_liftoff(
