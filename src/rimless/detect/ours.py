@@ -34,10 +34,10 @@ The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
   foot upright: the state is kept while the two hypotheses coincide): the smaller of the
   contact curve's crossing ``2 th / slope`` and twice the angle of the descent that led into the
   band (from ``2 th`` to ``th``, or from the touchdown if the residual has not reached ``2 th``
-  since): a current that falls faster than the gravity curve and stays is the load taken over
-  by the other wheels, not the foot passing upright, and an excursion that never showed a
-  stance's curve (noise, the speed loop accelerating a free wheel's rotor) is left after a few
-  times its own length;
+  since, where the gait-phase map is not usable): a current that falls faster than the gravity
+  curve and stays is the load taken over by the other wheels, not the foot passing upright, and
+  an excursion that never showed a stance's curve (noise, the speed loop accelerating a free
+  wheel's rotor) is left after a few times its own length;
 - thresholds scale-free: ``th = max(K_SIGMA sigma_y, BAND_FRACTION A)`` with ``sigma`` the noise
   (median of ``|dI|`` times 1.4826/sqrt 2, a robust standard deviation, tracked online by a
   multiplicative quantile tracker started at the first nonzero ``|dI|``) and
@@ -260,7 +260,9 @@ BRAKE_FRACTION = 0.25
 """A wheel brakes while its speed is more than this fraction below its recent mean (over
 ``_SPEED_MEAN_S``): the residual below the band is then the speed loop's current braking the
 rotor, not a load that drives the wheel, and no touchdown (an operator's stop, in the air as on
-the ground)."""
+the ground). The devloop's ``operator`` suite, lifted rover at gain 1: 0.690 -> 0.778 with it;
+0.1, 0.05 and 0 gave 0.780 and cost its synchronous gait at gain 0.1 up to 0.5 points
+(``docs/detection-log.md``, 2026-12-25, 08:18 UTC)."""
 _DIRECTION_DEADBAND_RAD_S = 0.05
 _TURN_RAD = 2.0 * math.pi
 _QSTEP = 0.02  # relative step of the amplitude's quantile tracker (converged: +-2 % per sample)
@@ -548,10 +550,13 @@ class OursCore:
                 neg = self.neg_count[i] + 1.0 if zone < 0.0 and turning and not braking else 0.0
                 touch = z == 0 and (zone > 0.0 or neg >= self._neg_samples)
                 z_new = 0 if lift else (1 if touch else z)
-                if touch and not lift:
-                    # (the descent into the band is measured from the touchdown at most: a
-                    # stance that never reached 2 th is left after a few times its own length,
-                    # not after the crossing angle of a curve it never showed)
+                if touch and not lift and not pmap.usable(i):
+                    # (the descent into the band is measured from the touchdown at most: an
+                    # excursion that never reached 2 th is left after a few times its own
+                    # length, not after the crossing angle of a curve it never showed; not
+                    # where the gait-phase map is usable: there a weak stance's touchdown, at
+                    # gain 0.1 with many spokes, is held as before, and the air level, which
+                    # follows the published air, stays off its current)
                     high_rad = 0.0
                 if warm[i]:
                     z_new = z_warm[i]

@@ -33,7 +33,10 @@ __all__ = ["REVERSAL_FLAT_FRACTION", "REVERSAL_QUIET_NOISE", "REVERSAL_SPOKES", 
 
 REVERSAL_FLAT_FRACTION = 0.5
 """The flat stretch tested after a first reversal: the last this fraction of a spoke period
-turned (a stance's gravity term turns by about its amplitude over half a period)."""
+turned (a stance's gravity term turns by about its amplitude over half a period). The devloop's
+``operator`` suite, lifted rover at gain 1: 0.778 at a half, 0.740 at a quarter or an eighth
+(the flatness allowance shrinks with the stretch, the noise term does not), 0.771 at three
+quarters, 0.766 at a whole period (``docs/detection-log.md``, 2026-12-25, 08:18 UTC)."""
 REVERSAL_SPOKES = 2.0
 """How long after a wheel's first reversal a flat stretch is looked for, spoke periods turned in
 the new direction (after that the level stays as the state machine and the gait-phase map keep
