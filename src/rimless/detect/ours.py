@@ -465,7 +465,7 @@ class OursCore:
                 sg = sigma[i]
                 dp = dphi[i]
                 if self.reversal.watching[i] and e and dp > 0.0 and not warm[i]:
-                    # (the band as the previous sample left it)
+                    # (the band of a single sample, the widest the machine uses)
                     th_prev = max(K_SIGMA * sg, BAND_FRACTION * amp)
                     peers_amp = sorted(self.amp[j] for j in wheels if j != i and not warm[j])
                     structure = max(amp, peers_amp[len(peers_amp) // 2] if peers_amp else 0.0)
@@ -546,7 +546,8 @@ class OursCore:
                 speed = abs(v)
                 mean_speed = self._speed_mean[i]
                 braking = speed < (1.0 - BRAKE_FRACTION) * mean_speed
-                self._speed_mean[i] = mean_speed + self._speed_alpha * (speed - mean_speed)
+                if e:
+                    self._speed_mean[i] = mean_speed + self._speed_alpha * (speed - mean_speed)
                 neg = self.neg_count[i] + 1.0 if zone < 0.0 and turning and not braking else 0.0
                 touch = z == 0 and (zone > 0.0 or neg >= self._neg_samples)
                 z_new = 0 if lift else (1 if touch else z)

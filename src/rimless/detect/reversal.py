@@ -75,7 +75,7 @@ class ReversalLevels:
         self._count[i] = 0
 
     def stop(self, i: int) -> None:
-        """Wheel ``i``'s watch ends (a level recalled, or the wheel warming up again)."""
+        """Wheel ``i``'s watch ends (it reversed again, into a direction whose level is known)."""
         self.watching[i] = False
 
     def step(
