@@ -242,28 +242,25 @@ def operator_specs() -> list[SimSpec]:
     ]
 
 
+def _at_gains(specs: Sequence[SimSpec], gains: Sequence[float]) -> list[SimSpec]:
+    # every run at every gain (the same physics, one seed per run)
+    return [dataclasses.replace(s, current_gain=g) for s in specs for g in gains]
+
+
 def suite_runs(name: str, *, probe_seed: int = PROBE_SEED) -> list[SimSpec]:
     """Every run of suite ``name``, each at the current gain it is scored at."""
     if name == "benchmark":
-        return [
-            dataclasses.replace(s, current_gain=g)
-            for s in suite("benchmark")
-            for g in CURRENT_GAINS
-        ]
+        return _at_gains(suite("benchmark"), CURRENT_GAINS)
     if name == "generalization":
         return suite("generalization")
     if name == "probe":
         return probe_specs(probe_seed)
     if name == "slopes":
-        return [
-            dataclasses.replace(s, current_gain=g) for s in slope_specs() for g in CURRENT_GAINS
-        ]
+        return _at_gains(slope_specs(), CURRENT_GAINS)
     if name == "spokes":
-        return [dataclasses.replace(s, current_gain=g) for s in spoke_specs() for g in SPOKES_GAINS]
+        return _at_gains(spoke_specs(), SPOKES_GAINS)
     if name == "operator":
-        return [
-            dataclasses.replace(s, current_gain=g) for s in operator_specs() for g in CURRENT_GAINS
-        ]
+        return _at_gains(operator_specs(), CURRENT_GAINS)
     raise RimlessError(f"suite: must be one of {', '.join(SUITES)}, got {name!r}")
 
 

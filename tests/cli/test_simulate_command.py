@@ -88,7 +88,8 @@ def test_simulate_video_gif(tmp_path: Path) -> None:
 def test_cli_names_every_case_and_suite_of_the_simulator() -> None:
     # the command keeps its own copies (its --help needs no simulator import): kept in sync
     from rimless.cli.commands import simulate as command
-    from rimless.sim import CASES, SUITES
+    from rimless.sim import CASES, COMMANDS, SUITES
 
     assert set(command._CASES) == set(CASES)
     assert command._SUITES == SUITES
+    assert command._COMMANDS == COMMANDS

@@ -464,7 +464,8 @@ class OursCore:
                 amp = self.amp[i]
                 sg = sigma[i]
                 dp = dphi[i]
-                if self.reversal.watching[i] and e and dp > 0.0 and not warm[i]:
+                if self.reversal.watching[i] and e and dp > 0.0:
+                    # (watched only once warm: ReversalLevels.start is called past the warm-up)
                     # (the band of a single sample, the widest the machine uses)
                     th_prev = max(K_SIGMA * sg, BAND_FRACTION * amp)
                     peers_amp = sorted(self.amp[j] for j in wheels if j != i and not warm[j])

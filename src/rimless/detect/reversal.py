@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from rimless.detect.warmup import flat_fit
+from rimless.detect.warmup import append_sample, flat_fit
 
 __all__ = ["REVERSAL_FLAT_FRACTION", "REVERSAL_QUIET_NOISE", "REVERSAL_SPOKES", "ReversalLevels"]
 
@@ -102,17 +102,9 @@ class ReversalLevels:
         if turned > REVERSAL_SPOKES * self.period:
             self.watching[i] = False
             return None
-        count = self._count[i]
-        if count == _MAX_SAMPLES:
-            half = _MAX_SAMPLES // 2
-            self._angle[i, :half] = self._angle[i, half:]
-            self._value[i, :half] = self._value[i, half:]
-            self._held[i, :half] = self._held[i, half:]
-            count = half
-        self._angle[i, count] = turned
-        self._value[i, count] = value
-        self._held[i, count] = held
-        self._count[i] = count = count + 1
+        self._count[i] = count = append_sample(
+            (self._angle, self._value, self._held), i, self._count[i], (turned, value, held)
+        )
         if count % _EVERY or turned < REVERSAL_FLAT_FRACTION * self.period:
             return None
         ang = self._angle[i, :count]

@@ -56,6 +56,7 @@ __all__ = [
     "WARM_LOAD_SPREADS",
     "WarmUp",
     "after_a_liftoff",
+    "append_sample",
     "flat_fit",
 ]
 
@@ -208,15 +209,13 @@ class WarmUp:
         for i in range(m):
             if not self.warm[i] or not enabled[i] or dphi[i] <= 0.0:
                 continue
-            count = self._mv_count[i]
-            if count == self._max:  # (a very slow warm-up) keep the newer half
-                half = self._max // 2
-                self._mv_angle[i, :half] = self._mv_angle[i, half:]
-                self._mv_value[i, :half] = self._mv_value[i, half:]
-                count = half
-            self._mv_angle[i, count] = self.turned[i]
-            self._mv_value[i, count] = direction[i] * current[i]
-            self._mv_count[i] = count = count + 1
+            # (a very slow warm-up keeps the newer half)
+            self._mv_count[i] = count = append_sample(
+                (self._mv_angle, self._mv_value),
+                i,
+                self._mv_count[i],
+                (self.turned[i], direction[i] * current[i]),
+            )
             # (every _FLAT_EVERY moving samples, the wheels staggered)
             if count % _FLAT_EVERY == i % _FLAT_EVERY and self._flat_air(
                 i, sigma[i], direction, started, air_level, amplitude
@@ -416,6 +415,23 @@ class WarmUp:
         )
         z = np.where(out, 1, np.where((warm_in > timeout) | flat | lift, 0, np.asarray(self.z)))
         self.z = [int(v) for v in z.tolist()]
+
+
+def append_sample(
+    series: Sequence[np.ndarray], i: int, count: int, values: Sequence[float | bool]
+) -> int:
+    """One sample appended to row ``i`` of each array of ``series`` (shape ``(wheels,
+    capacity)``, the row holding ``count`` samples), one value per array; a full row first keeps
+    its newer half. Returns the row's new count."""
+    capacity = series[0].shape[1]
+    if count == capacity:
+        half = capacity // 2
+        for array in series:
+            array[i, :half] = array[i, half:]
+        count = half
+    for array, value in zip(series, values, strict=True):
+        array[i, count] = value
+    return count + 1
 
 
 def _moving_stats(

@@ -14,7 +14,8 @@ __all__ = ["HELP", "NAME", "add_arguments", "run"]
 NAME = "simulate"
 HELP = "simulate a rimless wheel or the rover in MuJoCo (recordings with ground-truth contact)"
 
-# kept in sync with rimless.sim.CASES / SUITES (not imported here, so --help needs no mujoco)
+# kept in sync with rimless.sim.CASES / SUITES / COMMANDS (not imported here, so --help needs
+# no mujoco)
 _CASES = (
     "wheel-free-spin",
     "wheel-flat",
@@ -28,6 +29,7 @@ _CASES = (
     "rover-rough",
 )
 _SUITES = ("protocol-a", "benchmark", "generalization")
+_COMMANDS = ("constant", "operator")
 
 
 def _terrain(value: str) -> str | int:
@@ -52,7 +54,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gait", choices=("sync", "tripod"), default=None, help="rover gait")
     parser.add_argument(
         "--commands",
-        choices=("constant", "operator"),
+        choices=_COMMANDS,
         default=None,
         help="the velocity commands: the constant --speed, or an operator's at random (speed"
         " changes, stops, reversing, turns; default operator for rover-rough, else constant)",
