@@ -8,6 +8,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+import numpy as np
 import pytest
 
 from rimless.errors import RimlessError
@@ -245,7 +246,6 @@ def test_always_contact_scores_the_truths_contact_share(
 ) -> None:
     """The trivial baseline (``--method always-contact``): its accuracy is the share of the
     scored samples in contact, and it finds no touchdown."""
-    import numpy as np
 
     from rimless.io import read_recording
 
@@ -327,11 +327,64 @@ def test_truth_map_errors_count_the_scored_samples_of_the_scores(
     assert "the truth's map" in out
 
 
+def _kind_row(devloop: ModuleType, kind: str) -> int:
+    return int(devloop.ERROR_KINDS.index(kind))
+
+
+def test_error_kinds_tell_each_wrong_run_by_the_truth_beside_it(devloop: ModuleType) -> None:
+    """A hand-made wheel: wrong runs of six kinds, each counted where the truth beside it says."""
+    truth = np.array([0, 0, 1, 1, 1, 1, 0, 0, 0, 1, 1, 0, 1, 1, 0, 0, 0, 0, 0, 0], dtype=bool)
+    got = np.array([0, 1, 1, 1, 0, 0, 1, 0, 0, 1, 1, 1, 1, 0, 0, 0, 1, 1, 0, 0], dtype=bool)
+    scored = np.ones(truth.size, dtype=bool)
+    counts = devloop.error_kind_counts(truth, got, scored)
+    expected = np.zeros_like(counts)
+    expected[_kind_row(devloop, "touchdown early"), 0] = 1  # 1: air before, contact after
+    expected[_kind_row(devloop, "liftoff early"), 0] = 2 + 1  # 4-5 and 13: contact, then air
+    expected[_kind_row(devloop, "liftoff late"), 0] = 1  # 6: contact before, air after
+    expected[_kind_row(devloop, "air gap bridged"), 0] = 1  # 11: contact on both sides
+    expected[_kind_row(devloop, "false stance"), 0] = 2  # 16-17: air on both sides
+    np.testing.assert_array_equal(counts, expected)
+    assert counts.sum() == int((truth != got).sum())
+    # an unscored neighbour is no evidence: the truth inside the run stands in for it
+    scored[14] = False
+    counts = devloop.error_kind_counts(truth, got, scored)
+    assert counts[_kind_row(devloop, "air gap in a stance"), 0] == 1  # 13: contact, unscored
+    assert counts[_kind_row(devloop, "liftoff early"), 0] == 2
+    # a long air phase held in contact falls in the last column, by its length
+    truth = np.r_[np.ones(5), np.zeros(40), np.ones(5)].astype(bool)
+    counts = devloop.error_kind_counts(truth, np.ones(50, dtype=bool), np.ones(50, dtype=bool))
+    assert counts[_kind_row(devloop, "air gap bridged"), -1] == 40
+    assert counts.sum() == 40
+
+
+def test_error_kinds_add_up_to_the_scores_errors(
+    devloop: ModuleType,
+    monkeypatch: pytest.MonkeyPatch,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """The wrong decisions by kind are the pooled score's: the same scored samples."""
+    monkeypatch.setattr(devloop, "suite_runs", _tiny_runs)
+    assert devloop.main(["simulate", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
+    scores = devloop.score_suite("benchmark", cache=tmp_path, jobs=1)
+    counts = devloop.error_kinds("benchmark", cache=tmp_path, jobs=1)
+    assert sorted(counts) == sorted(scores.pooled)
+    for gain_key, got in counts.items():
+        want = scores.pooled[gain_key]
+        samples = int(got[-1, 0])
+        assert samples == want["n_samples"]
+        assert int(got[:-1].sum()) == round((1.0 - want["accuracy"]) * samples)
+    assert devloop.main(["errors", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "benchmark ours/online gain 1: " in out
+    for kind in devloop.ERROR_KINDS:
+        assert f"  {kind} " in out
+
+
 def test_inertia_oracle_removes_the_drive_chains_inertia_current(devloop: ModuleType) -> None:
     """``--perturb inertia-oracle``: each wheel's current less ``g k dw/dt`` (backward
     difference, the wheel's true gain ``g`` from the simulator's attrs), nothing else changed;
     a recording without the true gain is refused by name."""
-    import numpy as np
 
     from rimless.model.drive import inertia_at_motor_kg_m2
     from rimless.recording import MotorTrace
