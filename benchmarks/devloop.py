@@ -62,8 +62,8 @@ warm-up) and counts those in reversed motion (:func:`layer_errors`). ``truthmap`
 samples our gait-phase map publishes against the truth's own map of each run
 (:func:`truth_map_errors`: how much better a map could decide from the angle alone).
 ``errors`` counts our detector's wrong decisions by kind and run length
-(:func:`error_kinds`: late and early touchdowns and liftoffs, air gaps in a stance and bridged
-ones, missed and false stances).
+(:func:`error_kinds`, :func:`rimless.evaluate.error_kind_counts`: late and early touchdowns and
+liftoffs, air gaps in a stance and bridged ones, missed and false stances).
 ``--perturb NAME`` detects and scores every run perturbed by one of the benchmark's
 robustness perturbations (:data:`rimless.bench.robustness.PERTURBATIONS`, e.g.
 ``offset-0.3A``), drawn from the run's own seed; ``--perturb inertia-oracle`` scores the runs
@@ -98,7 +98,12 @@ from rimless.detect import DetectionResult, detect
 from rimless.detect.ours import LAYER_HELD, LAYER_MAP
 from rimless.detect.ours import LAYER_NAMES as OURS_LAYER_NAMES
 from rimless.errors import RimlessError
-from rimless.evaluate import truth_phase_labels
+from rimless.evaluate import (
+    ERROR_KINDS,
+    ERROR_LENGTHS_SAMPLES,
+    error_kind_counts,
+    truth_phase_labels,
+)
 from rimless.io import read_recording, write_recording
 from rimless.io.atomic import atomic_write, check_writable
 from rimless.model.drive import inertia_at_motor_kg_m2
@@ -679,68 +684,10 @@ def truth_map_errors(
     )
 
 
-ERROR_KINDS = (
-    "touchdown late",
-    "liftoff early",
-    "air gap in a stance",
-    "stance missed",
-    "touchdown early",
-    "liftoff late",
-    "air gap bridged",
-    "false stance",
-)
-"""The rows of :func:`error_kind_counts`: a run of wrong decisions by what it got wrong (the
-first four published air in contact, the last four contact in the air) and by the truth on its
-two sides (:func:`error_kind_counts`)."""
-ERROR_LENGTHS = (3, 10, 30)
-"""The longest run, samples, of each but the last column of :func:`error_kind_counts`
-(1-3, 4-10, 11-30, more)."""
-
-
-def error_kind_counts(truth: np.ndarray, decided: np.ndarray, scored: np.ndarray) -> np.ndarray:
-    """One wheel's wrong decisions on its scored samples, counted by kind and run length: an
-    integer array, a row per :data:`ERROR_KINDS`, a column per length bin of
-    :data:`ERROR_LENGTHS` (runs of consecutive wrong scored samples of one kind, each run's
-    samples in its length's column).
-
-    A run is told by the truth just before and just after it (where the run reaches an
-    unscored sample or an end, the truth inside it stands in): air published in contact is a
-    late touchdown (air before, contact after), an early liftoff (contact before, air after),
-    an air gap in a stance (contact on both sides) or a stance missed (air on both sides);
-    contact published in the air is an early touchdown, a late liftoff, a bridged air gap
-    (contact on both sides) or a false stance (air on both sides)."""
-    truth = np.asarray(truth, dtype=bool)
-    decided = np.asarray(decided, dtype=bool)
-    scored = np.asarray(scored, dtype=bool)
-    n = truth.size
-    counts = np.zeros((len(ERROR_KINDS), len(ERROR_LENGTHS) + 1), dtype=np.int64)
-    wrong = scored & (decided != truth)
-    for published in (False, True):
-        mask = wrong & (decided == published)
-        step = np.diff(np.concatenate(([0], mask.view(np.int8), [0])))
-        starts, stops = np.flatnonzero(step == 1), np.flatnonzero(step == -1)
-        inside = not published
-        before = np.full(starts.size, inside)
-        ok = starts > 0
-        ok[ok] = scored[starts[ok] - 1]
-        before[ok] = truth[starts[ok] - 1]
-        after = np.full(stops.size, inside)
-        ok = stops < n
-        ok[ok] = scored[stops[ok]]
-        after[ok] = truth[stops[ok]]
-        # (0: air before, contact after; 1: contact, air; 2: contact, contact; 3: air, air)
-        side = np.where(before, np.where(after, 2, 1), np.where(after, 0, 3))
-        kind = side + (4 if published else 0)
-        length = stops - starts
-        column = np.searchsorted(np.asarray(ERROR_LENGTHS), length, side="left")
-        np.add.at(counts, (kind, column), length)
-    return counts
-
-
 def _error_kind_counts(job: _CountJob) -> Any:
     # every wheel's error_kind_counts, and a last row: the scored samples in its first column
     _, wheels = _ours_wheels(job)
-    counts = np.zeros((len(ERROR_KINDS) + 1, len(ERROR_LENGTHS) + 1), dtype=np.int64)
+    counts = np.zeros((len(ERROR_KINDS) + 1, len(ERROR_LENGTHS_SAMPLES) + 1), dtype=np.int64)
     for _trace, truth, scored, got, _layer in wheels:
         counts[:-1] += error_kind_counts(truth, got, scored)
         counts[-1, 0] += int(scored.sum())
@@ -757,10 +704,10 @@ def error_kinds(
     perturbation: str | None = None,
 ) -> dict[str, Any]:
     """Our detector online on every cached run of suite ``name``, its wrong decisions counted
-    by kind and run length (:func:`error_kind_counts`) per gain key as :func:`score_suite`
-    pools them: an integer array, a row per :data:`ERROR_KINDS` and a last one whose first
-    column is the scored samples. Late touchdowns and early liftoffs are the current lagging or
-    leading the truth's load threshold; gaps, missed and false stances the decisions' own."""
+    by kind and run length (:func:`rimless.evaluate.error_kind_counts`) per gain key as
+    :func:`score_suite` pools them: an integer array, a row per
+    :data:`rimless.evaluate.ERROR_KINDS` and a last one whose first column is the scored
+    samples."""
     return _pooled_counts(
         _error_kind_counts,
         name,
@@ -775,9 +722,9 @@ def error_kinds(
 def error_kind_lines(label: str, counts: Any) -> list[str]:
     """:func:`error_kinds`' counts of one gain key as text, per cent of the scored samples."""
     total = max(int(counts[-1, 0]), 1)
-    bins = [f"1-{ERROR_LENGTHS[0]}"]
-    bins += [f"{a + 1}-{b}" for a, b in itertools.pairwise(ERROR_LENGTHS)]
-    bins.append(f">{ERROR_LENGTHS[-1]}")
+    bins = [f"1-{ERROR_LENGTHS_SAMPLES[0]}"]
+    bins += [f"{a + 1}-{b}" for a, b in itertools.pairwise(ERROR_LENGTHS_SAMPLES)]
+    bins.append(f">{ERROR_LENGTHS_SAMPLES[-1]}")
     head = "".join(f"{b:>8s}" for b in bins)
     lines = [
         f"{label}: {int(counts[-1, 0])} scored samples; wrong, per cent of them, by run length "

@@ -327,36 +327,6 @@ def test_truth_map_errors_count_the_scored_samples_of_the_scores(
     assert "the truth's map" in out
 
 
-def _kind_row(devloop: ModuleType, kind: str) -> int:
-    return int(devloop.ERROR_KINDS.index(kind))
-
-
-def test_error_kinds_tell_each_wrong_run_by_the_truth_beside_it(devloop: ModuleType) -> None:
-    """A hand-made wheel: wrong runs of six kinds, each counted where the truth beside it says."""
-    truth = np.array([0, 0, 1, 1, 1, 1, 0, 0, 0, 1, 1, 0, 1, 1, 0, 0, 0, 0, 0, 0], dtype=bool)
-    got = np.array([0, 1, 1, 1, 0, 0, 1, 0, 0, 1, 1, 1, 1, 0, 0, 0, 1, 1, 0, 0], dtype=bool)
-    scored = np.ones(truth.size, dtype=bool)
-    counts = devloop.error_kind_counts(truth, got, scored)
-    expected = np.zeros_like(counts)
-    expected[_kind_row(devloop, "touchdown early"), 0] = 1  # 1: air before, contact after
-    expected[_kind_row(devloop, "liftoff early"), 0] = 2 + 1  # 4-5 and 13: contact, then air
-    expected[_kind_row(devloop, "liftoff late"), 0] = 1  # 6: contact before, air after
-    expected[_kind_row(devloop, "air gap bridged"), 0] = 1  # 11: contact on both sides
-    expected[_kind_row(devloop, "false stance"), 0] = 2  # 16-17: air on both sides
-    np.testing.assert_array_equal(counts, expected)
-    assert counts.sum() == int((truth != got).sum())
-    # an unscored neighbour is no evidence: the truth inside the run stands in for it
-    scored[14] = False
-    counts = devloop.error_kind_counts(truth, got, scored)
-    assert counts[_kind_row(devloop, "air gap in a stance"), 0] == 1  # 13: contact, unscored
-    assert counts[_kind_row(devloop, "liftoff early"), 0] == 2
-    # a long air phase held in contact falls in the last column, by its length
-    truth = np.r_[np.ones(5), np.zeros(40), np.ones(5)].astype(bool)
-    counts = devloop.error_kind_counts(truth, np.ones(50, dtype=bool), np.ones(50, dtype=bool))
-    assert counts[_kind_row(devloop, "air gap bridged"), -1] == 40
-    assert counts.sum() == 40
-
-
 def test_error_kinds_add_up_to_the_scores_errors(
     devloop: ModuleType,
     monkeypatch: pytest.MonkeyPatch,

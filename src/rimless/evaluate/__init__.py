@@ -1,6 +1,7 @@
 """Scoring contact detections against ground truth (simulator or video labels)."""
 
 from rimless.evaluate.align import align_labels
+from rimless.evaluate.errorkinds import ERROR_KINDS, ERROR_LENGTHS_SAMPLES, error_kind_counts
 from rimless.evaluate.metrics import (
     DEFAULT_MATCH_WINDOW_S,
     DEFAULT_MIN_AIR_S,
@@ -21,6 +22,8 @@ from rimless.evaluate.truthmap import TRUTH_MAP_BINS, truth_phase_labels, truth_
 __all__ = [
     "DEFAULT_MATCH_WINDOW_S",
     "DEFAULT_MIN_AIR_S",
+    "ERROR_KINDS",
+    "ERROR_LENGTHS_SAMPLES",
     "LOG_LOSS_EPS",
     "TRUTH_MAP_BINS",
     "ContactMetrics",
@@ -28,6 +31,7 @@ __all__ = [
     "ProbabilityScores",
     "ReliabilityBin",
     "align_labels",
+    "error_kind_counts",
     "evaluate",
     "match_touchdowns",
     "probability_scores",
