@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from rimless.analyze import (
+    WRONG_BY_KIND_KEYS,
     AnalyzeConfig,
     CampaignResult,
     DetectorSpec,
@@ -99,6 +100,13 @@ def test_pooled_counts_equal_sum_of_files(
     assert pooled["true_positive"] == tp
     counts = [int(pooled[k] or 0) for k in ("true_positive", "false_positive", "false_negative")]
     assert pooled["iou"] == pytest.approx(counts[0] / sum(counts))
+    # the wrong samples by kind add up to the false ones, in the CSV and the report too
+    wrong = sum(int(pooled[k] or 0) for k in WRONG_BY_KIND_KEYS)
+    assert wrong == int(pooled["false_positive"] or 0) + int(pooled["false_negative"] or 0)
+    with result.csv_path.open() as f:
+        rows = list(csv.DictReader(f))
+    assert all(k in rows[0] for k in WRONG_BY_KIND_KEYS)
+    assert 'id="wrong-by-kind-table"' in result.report_path.read_text()
 
 
 def test_all_failing_exits_non_zero_and_refuses_overwrite(tmp_path: Path) -> None:

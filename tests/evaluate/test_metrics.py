@@ -11,7 +11,14 @@ from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
 
 from rimless.errors import RimlessError
-from rimless.evaluate import align_labels, evaluate, match_touchdowns, touchdown_onsets
+from rimless.evaluate import (
+    ERROR_KINDS,
+    align_labels,
+    error_kind_counts,
+    evaluate,
+    match_touchdowns,
+    touchdown_onsets,
+)
 
 
 def test_per_sample_scores_by_hand() -> None:
@@ -50,6 +57,14 @@ def test_observable_mask_and_pooling() -> None:
     d = ev.to_dict()
     assert d["per_wheel"]["01"]["precision"] == 1.0
     assert d["per_wheel"]["01"]["latency_ms_median"] is None  # no touchdowns: NaN -> None
+    # the wrong samples by kind: wheel 02's late touchdown (air before, contact after); wheel
+    # 01's unobservable first sample is no error
+    assert ev.wrong_by_kind("02") == {**dict.fromkeys(ERROR_KINDS, 0), "touchdown late": 1}
+    assert sum(ev.wrong_by_kind("01").values()) == 0
+    assert ev.wrong_by_kind() == ev.wrong_by_kind("02")
+    np.testing.assert_array_equal(
+        ev.error_kinds["02"], error_kind_counts(truth["02"], det["02"], np.ones(4, dtype=bool))
+    )
 
 
 def test_onsets_and_matching() -> None:

@@ -15,7 +15,13 @@ from rimless.analyze.campaign import (
 from rimless.analyze.config import DEFAULT_DETECTORS, AnalyzeConfig, DetectorSpec, FileJob
 from rimless.analyze.demo import DEMO_CASES, run_demo
 from rimless.analyze.executors import default_jobs, iter_outcomes
-from rimless.analyze.job import FileOutcome, MetricRecord, analyze_file, analyze_recording
+from rimless.analyze.job import (
+    WRONG_BY_KIND_KEYS,
+    FileOutcome,
+    MetricRecord,
+    analyze_file,
+    analyze_recording,
+)
 from rimless.analyze.labels import ContactLabels, labels_for, read_labels, write_labels
 from rimless.analyze.present import (
     model_validation_html,
@@ -29,6 +35,7 @@ __all__ = [
     "DEFAULT_DETECTORS",
     "DEMO_CASES",
     "REPORT_NAME",
+    "WRONG_BY_KIND_KEYS",
     "AnalyzeConfig",
     "CampaignResult",
     "ContactLabels",

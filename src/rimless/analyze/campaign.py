@@ -32,7 +32,7 @@ import numpy as np
 
 from rimless.analyze.config import AnalyzeConfig, FileJob
 from rimless.analyze.executors import iter_outcomes
-from rimless.analyze.job import TABLE_METRICS, FileOutcome, MetricValue
+from rimless.analyze.job import TABLE_METRICS, WRONG_BY_KIND_KEYS, FileOutcome, MetricValue
 from rimless.analyze.labels import labels_for
 from rimless.errors import OutputExistsError, RimlessError
 
@@ -56,6 +56,7 @@ _COUNT_KEYS = (
     "touchdowns_true",
     "touchdowns_matched",
     "touchdowns_false",
+    *WRONG_BY_KIND_KEYS,
 )
 _CSV_METRICS = (
     "accuracy",
@@ -74,6 +75,7 @@ _CSV_METRICS = (
     "false_touchdown_rate",
     "latency_ms_median",
     "latency_ms_p95",
+    *WRONG_BY_KIND_KEYS,
 )
 _LAT_MIN_MS = -5000
 _LAT_MAX_MS = 10000
@@ -317,6 +319,30 @@ _FILE_COLUMNS = (
 )
 
 
+def _wrong_by_kind_html(pooled: dict[str, dict[str, MetricValue]]) -> str:
+    # each detector's wrong samples by kind, per cent of its scored samples
+    # (rimless.evaluate.error_kind_counts)
+    from rimless.evaluate import ERROR_KINDS
+    from rimless.report.html import table_html
+    from rimless.report.views import MetricTable
+
+    rows = []
+    for label, v in pooled.items():
+        n = v.get("n_samples")
+        total = float(n) if isinstance(n, (int, float)) and n else math.nan
+        rows.append(
+            (label, *(_none(100.0 * float(v.get(k) or 0) / total) for k in WRONG_BY_KIND_KEYS))
+        )
+    table = MetricTable(columns=("detector", *ERROR_KINDS), rows=tuple(rows))
+    return (
+        "<h3>Wrong decisions by kind, per cent of the scored samples</h3>\n"
+        '<p class="note">Each run of wrong decisions told by the truth beside it: a late or '
+        "early touchdown or liftoff is an edge the current places off the truth's; an air gap "
+        "in a stance, a bridged air gap, a missed or false stance is the detector's own.</p>\n"
+        + table_html(table, table_id="wrong-by-kind-table")
+    )
+
+
 def run_campaign(
     jobs: Sequence[FileJob],
     out_dir: str | os.PathLike[str],
@@ -483,6 +509,7 @@ def run_campaign(
                 )
                 parts.append("<h3>Pooled over all files and wheels</h3>\n")
                 parts.append(table_html(table, table_id="pooled-table"))
+                parts.append(_wrong_by_kind_html(result_pooled))
                 parts.append(figure_block("fig-summary-bars", metrics_bar_figure(result_pooled)))
                 if f1_rows and len(f1_rows) <= 2000:
                     parts.append(

@@ -17,9 +17,17 @@ import numpy as np
 
 from rimless.analyze.config import AnalyzeConfig, FileJob
 from rimless.errors import RimlessError
+from rimless.evaluate import ERROR_KINDS
 from rimless.recording import Recording
 
-__all__ = ["TABLE_METRICS", "FileOutcome", "MetricRecord", "analyze_file", "analyze_recording"]
+__all__ = [
+    "TABLE_METRICS",
+    "WRONG_BY_KIND_KEYS",
+    "FileOutcome",
+    "MetricRecord",
+    "analyze_file",
+    "analyze_recording",
+]
 
 MetricValue = float | int | None
 
@@ -164,9 +172,10 @@ def analyze_recording(recording: Recording, job: FileJob, config: AnalyzeConfig)
     spec_of = {s.label: s for s in config.detectors}
     for label, ev in evaluations.items():
         spec = spec_of[label]
-        records.append(MetricRecord(label, spec.method, spec.online, "all", ev.pooled.to_dict()))
+        pooled = ev.pooled.to_dict() | _wrong_by_kind_values(ev.wrong_by_kind())
+        records.append(MetricRecord(label, spec.method, spec.online, "all", pooled))
         for wheel in sorted(ev.per_wheel):
-            m = ev.per_wheel[wheel].to_dict()
+            m = ev.per_wheel[wheel].to_dict() | _wrong_by_kind_values(ev.wrong_by_kind(wheel))
             records.append(MetricRecord(label, spec.method, spec.online, wheel, m))
         latencies[label] = [float(x) for w in sorted(ev.latencies_ms) for x in ev.latencies_ms[w]]
     wheels = []
@@ -257,6 +266,18 @@ TABLE_METRICS = (
     "latency_ms_p95",
 )
 """The metrics the report's tables show, in their order."""
+
+
+WRONG_BY_KIND_KEYS = tuple("wrong_" + kind.replace(" ", "_") for kind in ERROR_KINDS)
+"""The metric keys of each record's wrong scored samples by kind
+(:meth:`rimless.evaluate.Evaluation.wrong_by_kind`), in the order of
+:data:`rimless.evaluate.ERROR_KINDS`: counts, summed over files when pooled."""
+
+
+def _wrong_by_kind_values(wrong: dict[str, int]) -> dict[str, MetricValue]:
+    """:meth:`rimless.evaluate.Evaluation.wrong_by_kind` as record values
+    (:data:`WRONG_BY_KIND_KEYS`)."""
+    return {key: wrong[kind] for key, kind in zip(WRONG_BY_KIND_KEYS, ERROR_KINDS, strict=True)}
 
 
 def _metrics_table(records: list[MetricRecord]) -> Any:

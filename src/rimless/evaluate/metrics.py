@@ -30,6 +30,7 @@ import numpy as np
 
 from rimless._typing import ArrayLike, BoolArray, FloatArray, IntArray
 from rimless.errors import RimlessError
+from rimless.evaluate.errorkinds import ERROR_KINDS, error_kind_counts
 
 __all__ = [
     "DEFAULT_MATCH_WINDOW_S",
@@ -100,6 +101,9 @@ class Evaluation:
             0 right or not observable (see ``observable``), like thesis fig. 5.8, 5.10, 5.11.
         observable: motor id -> the samples that were scored.
         latencies_ms: motor id -> latencies of the matched touchdowns, ms.
+        error_kinds: motor id -> its wrong scored samples by kind and run length
+            (:func:`rimless.evaluate.error_kind_counts`: a row per
+            :data:`~rimless.evaluate.ERROR_KINDS`, a column per length bin).
     """
 
     per_wheel: Mapping[str, ContactMetrics]
@@ -107,6 +111,16 @@ class Evaluation:
     error_timeline: Mapping[str, np.ndarray]
     observable: Mapping[str, BoolArray]
     latencies_ms: Mapping[str, FloatArray]
+    error_kinds: Mapping[str, IntArray]
+
+    def wrong_by_kind(self, motor_id: str | None = None) -> dict[str, int]:
+        """Wrong scored samples per :data:`~rimless.evaluate.ERROR_KINDS` (any run length), of
+        one wheel, or of all wheels (``None``)."""
+        ids = sorted(self.error_kinds) if motor_id is None else [motor_id]
+        total = np.zeros(len(ERROR_KINDS), dtype=np.int64)
+        for k in ids:
+            total += self.error_kinds[k].sum(axis=1)
+        return {kind: int(v) for kind, v in zip(ERROR_KINDS, total.tolist(), strict=True)}
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data: ``{"pooled": {...}, "per_wheel": {id: {...}}}``."""
@@ -287,6 +301,7 @@ def evaluate(
     timeline: dict[str, np.ndarray] = {}
     obs_out: dict[str, BoolArray] = {}
     lat_out: dict[str, FloatArray] = {}
+    kinds_out: dict[str, IntArray] = {}
     pooled = _Counts()
     for motor_id in sorted(truth):
         if motor_id not in detected:
@@ -322,6 +337,7 @@ def evaluate(
         timeline[motor_id] = err
         obs_out[motor_id] = obs
         lat_out[motor_id] = lat
+        kinds_out[motor_id] = error_kind_counts(t, d, obs)
     all_lat = np.concatenate([lat_out[k] for k in sorted(lat_out)])
     return Evaluation(
         per_wheel=MappingProxyType(per_wheel),
@@ -329,4 +345,5 @@ def evaluate(
         error_timeline=MappingProxyType(timeline),
         observable=MappingProxyType(obs_out),
         latencies_ms=MappingProxyType(lat_out),
+        error_kinds=MappingProxyType(kinds_out),
     )
