@@ -46,9 +46,15 @@ def test_bench_quick_json_has_the_keys(tmp_path: Path, capsys: pytest.CaptureFix
             assert key in metrics
         assert set(metrics["by_gain"]) == {"1", "0.1"}
         assert 0.0 <= metrics["accuracy"] <= 1.0
+    # ours' wrong samples by kind add up to its error rate on the driving cases, per gain
+    for gain, wrong in data["quality"]["ours_wrong_by_kind"].items():
+        accuracy = data["quality"]["ours_online_driving"][gain]["accuracy"]
+        assert sum(wrong.values()) == pytest.approx(1.0 - accuracy)
     names = {t["name"] for t in data["targets"]}
     assert {"throughput.samples_per_s", "throughput.speedup_vs_loop"} <= names
-    assert "Targets" in capsys.readouterr().out
+    out_text = capsys.readouterr().out
+    assert "Targets" in out_text
+    assert "Where ours/onl errs" in out_text
     # an existing JSON is not overwritten without --force, before any work is done
     assert main(["bench", "--quick", "--json", str(out), "--only", "quality"]) == 2
 

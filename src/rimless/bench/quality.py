@@ -27,7 +27,7 @@ import numpy as np
 from rimless.bench.report import Section
 from rimless.bench.targets import QUALITY_GAINS, QUALITY_METRICS, planned_target
 from rimless.detect import METHODS, detect
-from rimless.evaluate import evaluate, probability_scores
+from rimless.evaluate import ERROR_KINDS, Evaluation, evaluate, probability_scores
 from rimless.params import load_params
 from rimless.recording import Recording
 
@@ -124,18 +124,30 @@ class Pooled:
             self.probability[key] = np.asarray(probability[motor_id])
             self.observable[key] = rec.observable(motor_id)
 
-    def metrics(self) -> dict[str, Any]:
-        """Pooled metrics (``evaluate``) of the decisions; every value None if nothing was
-        added."""
-        if not self.truth:
-            return dict.fromkeys(_KEYS)
-        ev = evaluate(
+    def _evaluation(self) -> Evaluation:
+        return evaluate(
             self.truth,
             self.contact,
             sample_rate_hz=self.sample_rate_hz,
             observable=self.observable,
         )
-        return _metrics(ev.pooled)
+
+    def metrics(self) -> dict[str, Any]:
+        """Pooled metrics (``evaluate``) of the decisions; every value None if nothing was
+        added."""
+        if not self.truth:
+            return dict.fromkeys(_KEYS)
+        return _metrics(self._evaluation().pooled)
+
+    def wrong_by_kind(self) -> dict[str, float | None]:
+        """The decisions' wrong scored samples per :data:`rimless.evaluate.ERROR_KINDS`, a
+        share of the scored samples (:meth:`rimless.evaluate.Evaluation.wrong_by_kind`);
+        None if nothing was added."""
+        if not self.truth:
+            return dict.fromkeys(ERROR_KINDS)
+        ev = self._evaluation()
+        n = max(ev.pooled.n_samples, 1)
+        return {kind: count / n for kind, count in ev.wrong_by_kind().items()}
 
 
 def _pool(pairs: list[_Run]) -> Pooled:
@@ -268,6 +280,12 @@ def measure_quality(*, quick: bool, progress: Callable[[str], None]) -> Section:
         **data,
         "driving_cases": sorted(driving_runs),
         "ours_online_driving": ours_driving,
+        "ours_wrong_by_kind": {
+            f"{g:g}": _pool(
+                [r for r in results[f"{g:g}"]["ours/online"] if r[0] in driving_runs]
+            ).wrong_by_kind()
+            for g in CURRENT_GAINS
+        },
         "ours_probability": {
             f"{g:g}": _probability(
                 [r for r in results[f"{g:g}"]["ours/online"] if r[0] in driving_runs]

@@ -127,6 +127,27 @@ def _quality(section: Mapping[str, Any]) -> RenderableType:
     return table
 
 
+def _quality_errors(section: Mapping[str, Any]) -> RenderableType:
+    # ours online on the driving cases: its wrong samples by kind, per cent of the scored ones
+    wrong = section.get("ours_wrong_by_kind", {})
+    if not wrong:
+        return Text("")
+    table = Table(
+        title="Where ours/onl errs",
+        caption="driving cases: wrong decisions by kind, % of the scored samples",
+    )
+    table.add_column("kind")
+    for gain in wrong:
+        table.add_column(f"gain {gain}", justify="right")
+    kinds = list(next(iter(wrong.values())))
+    for kind in kinds:
+        cells = [
+            _fmt(None if v.get(kind) is None else 100.0 * v[kind], "{:.2f}") for v in wrong.values()
+        ]
+        table.add_row(kind, *cells)
+    return table
+
+
 def _quality_cases(section: Mapping[str, Any]) -> RenderableType:
     detectors = section.get("detectors", {})
     gain = section.get("per_case_gain", "1")
@@ -275,7 +296,7 @@ def _targets(report: Mapping[str, Any]) -> RenderableType:
 
 
 _SECTIONS = {
-    "quality": (_quality, _quality_cases),
+    "quality": (_quality, _quality_errors, _quality_cases),
     "generalization": (_quality, _quality_cases),
     "robustness": (_robustness,),
     "throughput": (_throughput,),
