@@ -584,28 +584,13 @@ def _layer_counts(job: _CountJob) -> Any:
     return counts
 
 
-def layer_errors(
-    name: str,
-    *,
-    cache: Path,
-    settings: Sequence[tuple[str, str, Any]] = (),
-    jobs: int = 2,
-    probe_seed: int = PROBE_SEED,
-    perturbation: str | None = None,
-) -> dict[str, Any]:
+def layer_errors(name: str, *, cache: Path, **options: Any) -> dict[str, Any]:
     """Our detector online on every cached run of suite ``name``, its scored samples counted
     per gain key (as :func:`score_suite` pools them) and publishing layer: an integer array,
     a row per :data:`LAYER_NAMES` and a last one for the reversed motion
-    (:data:`REVERSED_MIN_SPEED_RAD_S`), a column per :data:`COUNT_COLUMNS`."""
-    return _pooled_counts(
-        _layer_counts,
-        name,
-        cache=cache,
-        settings=settings,
-        jobs=jobs,
-        probe_seed=probe_seed,
-        perturbation=perturbation,
-    )
+    (:data:`REVERSED_MIN_SPEED_RAD_S`), a column per :data:`COUNT_COLUMNS`. Options as
+    :func:`score_suite`'s (``cache``, ``settings``, ``jobs``, ``probe_seed``, ``perturbation``)."""
+    return _pooled_counts(_layer_counts, name, cache=cache, **options)
 
 
 def _pooled_counts(
@@ -613,10 +598,10 @@ def _pooled_counts(
     name: str,
     *,
     cache: Path,
-    settings: Sequence[tuple[str, str, Any]],
-    jobs: int,
-    probe_seed: int,
-    perturbation: str | None,
+    settings: Sequence[tuple[str, str, Any]] = (),
+    jobs: int = 2,
+    probe_seed: int = PROBE_SEED,
+    perturbation: str | None = None,
 ) -> dict[str, Any]:
     # counter's integer array of every cached run of suite `name`, summed per gain key
     specs = _cached_runs(name, cache=cache, probe_seed=probe_seed, perturbation=perturbation)
@@ -658,30 +643,15 @@ def _truth_map_counts(job: _CountJob) -> Any:
     return counts
 
 
-def truth_map_errors(
-    name: str,
-    *,
-    cache: Path,
-    settings: Sequence[tuple[str, str, Any]] = (),
-    jobs: int = 2,
-    probe_seed: int = PROBE_SEED,
-    perturbation: str | None = None,
-) -> dict[str, Any]:
+def truth_map_errors(name: str, *, cache: Path, **options: Any) -> dict[str, Any]:
     """Our gait-phase map against the truth's own (:func:`rimless.evaluate.truth_phase_labels`:
     each wheel's contact fraction per bin of the spoke period over the whole run, the best that
     deciding from the angle alone can do): our detector online on every cached run of suite
     ``name``, counted per gain key as :func:`score_suite` pools them, a column per
     :data:`TRUTH_MAP_COLUMNS`. Where ours' map loses to the truth's on the samples it
-    publishes, its labels are what to mend; where both lose, the gait is not periodic."""
-    return _pooled_counts(
-        _truth_map_counts,
-        name,
-        cache=cache,
-        settings=settings,
-        jobs=jobs,
-        probe_seed=probe_seed,
-        perturbation=perturbation,
-    )
+    publishes, its labels are what to mend; where both lose, the gait is not periodic. Options as
+    :func:`score_suite`'s (``cache``, ``settings``, ``jobs``, ``probe_seed``, ``perturbation``)."""
+    return _pooled_counts(_truth_map_counts, name, cache=cache, **options)
 
 
 def _error_kind_counts(job: _CountJob) -> Any:
@@ -694,29 +664,14 @@ def _error_kind_counts(job: _CountJob) -> Any:
     return counts
 
 
-def error_kinds(
-    name: str,
-    *,
-    cache: Path,
-    settings: Sequence[tuple[str, str, Any]] = (),
-    jobs: int = 2,
-    probe_seed: int = PROBE_SEED,
-    perturbation: str | None = None,
-) -> dict[str, Any]:
+def error_kinds(name: str, *, cache: Path, **options: Any) -> dict[str, Any]:
     """Our detector online on every cached run of suite ``name``, its wrong decisions counted
     by kind and run length (:func:`rimless.evaluate.error_kind_counts`) per gain key as
     :func:`score_suite` pools them: an integer array, a row per
     :data:`rimless.evaluate.ERROR_KINDS` and a last one whose first column is the scored
-    samples."""
-    return _pooled_counts(
-        _error_kind_counts,
-        name,
-        cache=cache,
-        settings=settings,
-        jobs=jobs,
-        probe_seed=probe_seed,
-        perturbation=perturbation,
-    )
+    samples. Options as
+    :func:`score_suite`'s (``cache``, ``settings``, ``jobs``, ``probe_seed``, ``perturbation``)."""
+    return _pooled_counts(_error_kind_counts, name, cache=cache, **options)
 
 
 def error_kind_lines(label: str, counts: Any) -> list[str]:

@@ -171,6 +171,13 @@ def _scored_alone(rec: Recording, *, params: Params | None = None) -> dict[str, 
     return scored
 
 
+def _tiny_benchmark(devloop: ModuleType, monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Any:
+    # the tiny benchmark (_tiny_runs) simulated into tmp_path, and its scores
+    monkeypatch.setattr(devloop, "suite_runs", _tiny_runs)
+    assert devloop.main(["simulate", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
+    return devloop.score_suite("benchmark", cache=tmp_path, jobs=1)
+
+
 def test_scores_pool_the_driving_runs_per_gain_like_evaluate(
     devloop: ModuleType,
     monkeypatch: pytest.MonkeyPatch,
@@ -179,9 +186,7 @@ def test_scores_pool_the_driving_runs_per_gain_like_evaluate(
 ) -> None:
     from rimless.io import read_recording
 
-    monkeypatch.setattr(devloop, "suite_runs", _tiny_runs)
-    assert devloop.main(["simulate", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
-    scores = devloop.score_suite("benchmark", cache=tmp_path, jobs=1)
+    scores = _tiny_benchmark(devloop, monkeypatch, tmp_path)
     # the lifted rover is not a driving case: one run per gain, scored alone
     assert sorted(scores.pooled) == ["0.1", "1"]
     assert sorted(scores.per_run) == ["t1_rover-tripod@0.1", "t1_rover-tripod@1"]
@@ -219,9 +224,7 @@ def test_layer_errors_split_the_scored_samples_and_errors_of_the_scores(
 ) -> None:
     """The errors per publishing layer add up to the pooled score's: the same samples (the
     driving runs, per gain), the same online decisions."""
-    monkeypatch.setattr(devloop, "suite_runs", _tiny_runs)
-    assert devloop.main(["simulate", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
-    scores = devloop.score_suite("benchmark", cache=tmp_path, jobs=1)
+    scores = _tiny_benchmark(devloop, monkeypatch, tmp_path)
     counts = devloop.layer_errors("benchmark", cache=tmp_path, jobs=1)
     assert sorted(counts) == sorted(scores.pooled) == ["0.1", "1"]
     layers = len(devloop.LAYER_NAMES)
@@ -308,9 +311,7 @@ def test_truth_map_errors_count_the_scored_samples_of_the_scores(
 ) -> None:
     """Ours' right decisions over the scored samples are the pooled accuracy; the truth's map
     is at least as right as always saying the majority state; the map's share is a part."""
-    monkeypatch.setattr(devloop, "suite_runs", _tiny_runs)
-    assert devloop.main(["simulate", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
-    scores = devloop.score_suite("benchmark", cache=tmp_path, jobs=1)
+    scores = _tiny_benchmark(devloop, monkeypatch, tmp_path)
     counts = devloop.truth_map_errors("benchmark", cache=tmp_path, jobs=1)
     assert sorted(counts) == sorted(scores.pooled) == ["0.1", "1"]
     for gain_key, got in counts.items():
@@ -334,9 +335,7 @@ def test_error_kinds_add_up_to_the_scores_errors(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     """The wrong decisions by kind are the pooled score's: the same scored samples."""
-    monkeypatch.setattr(devloop, "suite_runs", _tiny_runs)
-    assert devloop.main(["simulate", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
-    scores = devloop.score_suite("benchmark", cache=tmp_path, jobs=1)
+    scores = _tiny_benchmark(devloop, monkeypatch, tmp_path)
     counts = devloop.error_kinds("benchmark", cache=tmp_path, jobs=1)
     assert sorted(counts) == sorted(scores.pooled)
     for gain_key, got in counts.items():
