@@ -130,3 +130,51 @@ def test_a_wheel_that_never_turns_has_nothing_identified() -> None:
     assert not cal.gain_identified
     assert not cal.coulomb_identified
     assert not cal.viscous_identified
+
+
+@pytest.mark.parametrize("gain", [1.0, 0.1])
+def test_a_tripod_gaits_offset_is_fitted_from_its_air(gain: float) -> None:
+    # MuJoCo: fitted with the gravity term, the offset took up whatever mean the model's
+    # static-load gravity term misses in motion (0.24-1.1 A per unit gain on this run); from
+    # the samples our detector decided are air it is the offset and the friction current
+    # (0.069 A at SCOUT's friction), whatever the current's scale
+    from rimless.sim import simulate
+
+    rec = simulate("rover-tripod", duration_s=8.0, seed=1, current_gain=gain)
+    cal = calibrate([rec], params=PARAMS).calibration
+    errors = [
+        abs(w.offset_a - float(rec.attrs[f"ground_truth_current_offset_a_{mid}"]))
+        / float(rec.attrs[f"ground_truth_current_gain_{mid}"])
+        for mid, w in cal.wheels.items()
+    ]
+    assert len(errors) == 6
+    assert float(np.median(errors)) < 0.2
+    assert max(errors) < 0.35
+
+
+def test_the_two_stage_fit_recovers_offset_friction_and_gain_exactly() -> None:
+    # a known answer: the current is the design's linear model, the inertia and gravity terms
+    # at one gain, the gravity term only where the wheel is in contact
+    from rimless.detect.calibration import _final_fit
+
+    rng = np.random.default_rng(3)
+    n = 600
+    w = rng.uniform(-3.0, 3.0, n)
+    contact = rng.random(n) < 0.6
+    X = np.column_stack(
+        [
+            np.ones(n),
+            np.sign(w),
+            w,
+            rng.normal(0.0, 1.0, n),
+            np.where(contact, rng.normal(0.0, 2.0, n), 0.0),
+        ]
+    )
+    truth = np.array([-0.05, 0.2, 0.03, 0.7, 0.7])
+    y = X @ truth
+    beta, resid, used, coulomb, viscous = _final_fit(y, X, two_stage=True)
+    np.testing.assert_allclose(beta, truth, atol=1e-9)
+    assert coulomb
+    assert viscous
+    assert float(np.abs(resid).max()) < 1e-9
+    assert used is X

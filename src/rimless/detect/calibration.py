@@ -5,17 +5,28 @@ of the physical current; an incremental encoder counts from power-up). :func:`ca
 per wheel, the linear model of :mod:`rimless.detect.modelterms` to unlabelled recordings
 (free-spin runs, driving runs, or both):
 
-1. per recording, the angle reference ``delta`` (mod 2 pi / n) by a grid search: the ``delta``
-   whose gravity term, with ``phi = position + delta``, explains most variance (R^2). On a
-   long recording (more than ``GRID_SUBSET_SAMPLES`` moving samples) the grid is scored on
-   ``GRID_SUBSET_BLOCKS`` evenly spaced stretches of it, and the best grid point and its two
-   neighbours are then scored on every sample; shorter recordings are scored whole;
-2. the contact state ``z`` by alternation (three rounds): samples where the fitted contact
-   current, averaged over +-10 samples, is closer than the fitted free current (the
-   Calculated-Detection rule, eq. 3.32-3.33, on the calibrating fit) count as contact;
-3. one least-squares fit per wheel over all recordings for offset, scale (from the gravity
-   term's coefficient, or the inertia term's if the wheel never touched the ground), Coulomb
-   and viscous friction. A friction term the recordings cannot tell from the offset is not
+1. per recording, the contact state ``z``: our detector's offline decisions
+   (:func:`rimless.detect.detect`, ``method="ours"``: scale-free, it needs no calibration), on
+   the samples it decided on evidence; those of its warm-up's start prior and of a disabled
+   drive are left out of the fit;
+2. per recording, the angle reference ``delta`` (mod 2 pi / n) by a grid search: the ``delta``
+   whose gravity term, with ``phi = position + delta`` and gated by ``z``, explains most
+   variance (R^2). On a long recording (more than ``GRID_SUBSET_SAMPLES`` moving samples) the
+   grid is scored on ``GRID_SUBSET_BLOCKS`` evenly spaced stretches of it, and the best grid
+   point and its two neighbours are then scored on every sample; shorter recordings are
+   scored whole;
+3. per wheel over all recordings, offset, scale, Coulomb and viscous friction in two stages
+   where the wheel was both in the air and on the ground (``TWO_STAGE_MIN_FRACTION`` of its
+   samples each): offset, friction and inertia from the air samples alone, then the scale from
+   the contact samples with them fixed (the inertia and gravity terms both scaled by it).
+   Fitted together, the offset takes up whatever mean the model's static-load gravity term
+   misses in motion: on the benchmark suite's driving runs the offset's error was a median
+   0.75 A per unit gain with the contact state of step 1 taken from the Calculated rule's
+   alternation (before 2026-12-25), 0.08 A in two stages (``docs/detection-log.md``,
+   2026-12-25, 09:51 UTC). Otherwise (a synchronous gait always on the ground, a lifted rover)
+   one least-squares fit, the scale from the gravity term's coefficient, or the inertia
+   term's if the wheel never touched the ground. A friction term the recordings cannot tell
+   from the offset is not
    fitted (0, and ``coulomb_identified`` / ``viscous_identified`` false; the offset then holds
    the constant part of the free current at the recorded speeds): Coulomb friction needs both
    directions of rotation (each in ``IDENTIFY_MIN_SIGN_FRACTION`` of the samples), viscous
@@ -23,9 +34,14 @@ per wheel, the linear model of :mod:`rimless.detect.modelterms` to unlabelled re
    at one speed gave an offset of 2.7e5 A and a viscous friction of the opposite size that
    cancelled it at that speed and nowhere else. A wheel whose gravity term explains less than
    ``GRAVITY_MIN_SHARE`` of what the free model leaves is taken as never on the ground (a lifted
-   rover: the alternation labels noise as contact) and fitted without it; its gain is the
-   inertia term's if significant (``INERTIA_MIN_T``), else not identifiable
-   (``gain_identified`` false).
+   rover) and fitted without it; its gain is the inertia term's if significant
+   (``INERTIA_MIN_T``), else not identifiable (``gain_identified`` false).
+
+:func:`fit_wheel` (the thesis detectors' online self-calibration from a wheel's first
+samples, :mod:`rimless.detect.adaptive`) takes the contact state by alternation instead (three
+rounds: samples where the fitted contact current, averaged over +-10 samples, is closer than
+the fitted free current, the Calculated-Detection rule, eq. 3.32-3.33, on the calibrating fit,
+count as contact) and fits in one stage.
 
 The fit quality is the R^2 and the residual RMS per wheel.
 """
@@ -43,6 +59,7 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import tomli_w
 
 from rimless._typing import BoolArray, FloatArray
@@ -51,6 +68,7 @@ from rimless.detect.modelterms import (
     model_terms,
     model_terms_columns_and_sign,
 )
+from rimless.detect.result import LAYER_HELD, LAYER_WARM_UP, DetectionResult
 from rimless.errors import OutputExistsError, ParameterError, RimlessError
 from rimless.params import Params
 from rimless.recording import Recording
@@ -64,6 +82,7 @@ __all__ = [
     "IDENTIFY_MAX_VIF",
     "IDENTIFY_MIN_SIGN_FRACTION",
     "INERTIA_MIN_T",
+    "TWO_STAGE_MIN_FRACTION",
     "Calibration",
     "CalibrationResult",
     "WheelCalibration",
@@ -103,11 +122,18 @@ GRAVITY_MIN_SHARE = 0.1
 model leaves (its residual sum of squares), else the wheel is taken as never on the ground and
 fitted without it: on a lifted rover the alternation labels noise as contact (about 40 % of the
 samples) and the gravity coefficient, 0.01-0.05 of the true gain, is noise (the benchmark
-suite's lifted runs: 2-3 % explained; its driving runs: 25-60 %)."""
+suite's lifted runs: 2-3 % explained; its driving runs: 25-60 %). The two-stage fit
+(:func:`_two_stage_fit`) asks the same of the gravity term alone over the contact samples'
+current beyond the free model (our detector holding a lifted wheel in contact, on noise)."""
 INERTIA_MIN_T = 3.0
 """Without contact the gain is the inertia term's coefficient if that is this many standard
 errors above 0; else the gain is not identifiable (1, ``gain_identified`` false): a wheel in
 the air barely accelerates against its own inertia, and its current is friction and offset."""
+
+TWO_STAGE_MIN_FRACTION = 0.05
+"""The two-stage fit of :func:`calibrate` (offset and friction from the air, then the gain from
+the contact) needs this fraction of a wheel's samples in the air and in contact each; else the
+joint fit (a synchronous gait always on the ground, a lifted rover)."""
 
 _MOVING_RAD_S = 0.05  # samples slower than this carry no friction sign / angle information
 _EM_ROUNDS = 3
@@ -285,6 +311,7 @@ class _Segment:
     velocity: FloatArray
     acceleration: FloatArray
     source: str
+    contact: BoolArray | None = None  # our detector's decision per sample, if known
 
 
 def _r2(y: FloatArray, resid: FloatArray) -> float:
@@ -348,13 +375,58 @@ def _fit_columns(
     return beta, resid
 
 
+def _two_stage_fit(y: FloatArray, X: FloatArray) -> tuple[FloatArray, bool, bool] | None:
+    """Offset, friction and inertia from the air samples (the gravity column 0) alone, then the
+    gain from the contact samples with offset and friction fixed, the inertia and gravity terms
+    both scaled by it: (beta, Coulomb and viscous friction identified), or None where either
+    set holds less than ``TWO_STAGE_MIN_FRACTION`` of the samples, the gain comes out <= 0 or
+    the gravity term alone explains less than ``GRAVITY_MIN_SHARE`` of the contact samples'
+    current beyond the free model.
+    Fitted together, the offset takes up whatever mean the model's static-load gravity term
+    misses in motion (on the benchmark suite's driving runs its error was a median 0.75 A per
+    unit gain; from the air alone 0.07 A)."""
+    air = X[:, 4] == 0
+    n_air = int(np.count_nonzero(air))
+    least = max(TWO_STAGE_MIN_FRACTION * X.shape[0], 20.0)
+    if n_air < least or X.shape[0] - n_air < least:
+        return None
+    coulomb, viscous = _identifiable(X[air])
+    keep = [0, 3, *([1] if coulomb else []), *([2] if viscous else [])]
+    fitted, _ = _fit(y[air], X[air][:, keep])
+    beta = np.zeros(X.shape[1])
+    beta[keep] = fitted
+    contact = ~air
+    rest = y[contact] - X[contact][:, :3] @ beta[:3]
+    shape = X[contact, 3] + X[contact, 4]
+    norm = float(shape @ shape)
+    gain = float(shape @ rest) / norm if norm > 0.0 else 0.0
+    if not gain > 0.0:
+        return None
+    # (nor where the gravity term alone explains less than GRAVITY_MIN_SHARE of the contact
+    # samples' current beyond the free model: the few samples our detector holds in contact
+    # on a lifted rover are its warm-up's start, where the current is the rotor's inertia)
+    gravity = X[contact, 4]
+    g2 = float(gravity @ gravity)
+    alone = float(gravity @ rest) / g2 if g2 > 0.0 else 0.0
+    left = float(rest @ rest)
+    spread = rest - alone * gravity
+    if not alone > 0.0 or left - float(spread @ spread) < GRAVITY_MIN_SHARE * left:
+        return None
+    beta[3] = beta[4] = gain
+    return beta, coulomb, viscous
+
+
 def _final_fit(
-    y: FloatArray, X: FloatArray
+    y: FloatArray, X: FloatArray, *, two_stage: bool = False
 ) -> tuple[FloatArray, FloatArray, FloatArray, bool, bool]:
-    """The final fit: only the friction terms the data identify (:func:`_identifiable`), and
-    again without the gravity column if it explains less than ``GRAVITY_MIN_SHARE`` of what the
-    free model leaves: (beta, residual, the design used, Coulomb and viscous friction
-    identified)."""
+    """The final fit: with ``two_stage``, :func:`_two_stage_fit` where it applies; else only
+    the friction terms the data identify (:func:`_identifiable`), and again without the gravity
+    column if it explains less than ``GRAVITY_MIN_SHARE`` of what the free model leaves: (beta,
+    residual, the design used, Coulomb and viscous friction identified)."""
+    staged = _two_stage_fit(y, X) if two_stage else None
+    if staged is not None:
+        beta, coulomb, viscous = staged
+        return beta, y - X @ beta, X, coulomb, viscous
     coulomb, viscous = _identifiable(X)
     beta, resid = _fit_columns(y, X, coulomb=coulomb, viscous=viscous)
     if not np.any(X[:, 4] != 0):
@@ -399,11 +471,14 @@ def _contact_state(
 def _grid_scores(
     params: Params, motor_id: str, seg: _Segment, deltas: FloatArray, variant: str
 ) -> FloatArray:
-    """R^2 of the fit with the gravity term at each ``delta`` (-inf where its gain is <= 0)."""
+    """R^2 of the fit with the gravity term at each ``delta`` (-inf where its gain is <= 0);
+    the gravity term gated by the segment's contact decisions if it has them."""
     y = seg.current
     out = np.full(deltas.shape, -math.inf)
     for i, delta in enumerate(deltas):
         free, gravity = _design(params, motor_id, seg, float(delta), variant)
+        if seg.contact is not None:
+            gravity = gravity * seg.contact
         beta, resid = _fit(y, np.column_stack([free, gravity]))
         r2 = _r2(y, resid)
         if beta[4] > 0 and not math.isnan(r2):
@@ -423,6 +498,7 @@ def _subset(seg: _Segment) -> _Segment:
         velocity=seg.velocity[idx],
         acceleration=seg.acceleration[idx],
         source=seg.source,
+        contact=None if seg.contact is None else seg.contact[idx],
     )
 
 
@@ -455,6 +531,9 @@ def _fit_segment(
         else:
             best = (-math.inf, 0.0)
     delta = best[1]
+    if seg.contact is not None:
+        # (our detector's decisions: no alternation; none at all if no angle gave a gain)
+        return delta, seg.contact if best[0] > -math.inf else np.zeros(y.shape, dtype=bool)
     free, gravity = _design(params, motor_id, seg, delta, variant)
     z = np.ones(y.shape, dtype=bool)
     if best[0] == -math.inf:
@@ -467,11 +546,33 @@ def _fit_segment(
     return delta, z
 
 
-def _segments(recording: Recording, motor_id: str) -> _Segment | None:
+def _decided(result: DetectionResult) -> dict[str, tuple[BoolArray, BoolArray]]:
+    # per wheel: our detector's decisions, and where it decided them on evidence (not the
+    # warm-up's start prior, nor a disabled drive's held state)
+    out = {}
+    for mid, decision in result.contact.items():
+        layer = result.traces[mid].layer
+        evidence = np.ones(len(decision), dtype=bool)
+        if layer is not None:
+            evidence = (layer != LAYER_WARM_UP) & (layer != LAYER_HELD)
+        out[mid] = (np.asarray(decision, dtype=bool), evidence)
+    return out
+
+
+def _segments(
+    recording: Recording,
+    motor_id: str,
+    contact: npt.ArrayLike | None = None,
+    evidence: npt.ArrayLike | None = None,
+) -> _Segment | None:
+    # the wheel's moving observable samples (of those in `evidence`, if given), with `contact`
+    # (per sample of the recording) on them if given
     trace = recording.motors[motor_id]
     dt = 1.0 / recording.sample_rate_hz
     acc = savgol_acceleration(trace.velocity_rad_s, delta_s=dt)
     mask = recording.observable(motor_id) & (np.abs(trace.velocity_rad_s) > _MOVING_RAD_S)
+    if evidence is not None:
+        mask &= np.asarray(evidence, dtype=bool)
     if recording.valid is not None:
         mask &= recording.valid
     if np.count_nonzero(mask) < 20:
@@ -482,6 +583,7 @@ def _segments(recording: Recording, motor_id: str) -> _Segment | None:
         velocity=trace.velocity_rad_s[mask],
         acceleration=acc[mask],
         source=recording.source,
+        contact=None if contact is None else np.asarray(contact, dtype=bool)[mask],
     )
 
 
@@ -530,11 +632,16 @@ def wheel_from_fit(
 
 
 def _final_wheel(
-    params: Params, y: FloatArray, X: FloatArray, *, angle_reference_rad: float
+    params: Params,
+    y: FloatArray,
+    X: FloatArray,
+    *,
+    angle_reference_rad: float,
+    two_stage: bool = False,
 ) -> tuple[WheelCalibration, FloatArray]:
     """The wheel's calibration from the final fit (:func:`_final_fit`) of ``y`` on the design
     ``X``, and the design that fit used."""
-    beta, resid, used, coulomb, viscous = _final_fit(y, X)
+    beta, resid, used, coulomb, viscous = _final_fit(y, X, two_stage=two_stage)
     wheel = wheel_from_fit(
         params,
         beta,
@@ -577,18 +684,25 @@ def calibrate(
     """Fit gain, offset, friction and angle references of every wheel (module docstring)."""
     if not recordings:
         raise RimlessError("calibrate: no recordings")
+    # (imported here: rimless.detect.api calls calibrate for the thesis detectors)
+    from rimless.detect.api import detect
+
     n = params.geometry.spoke_count
     ids = sorted({mid for rec in recordings for mid in rec.motor_ids})
+    # the contact state: our detector's offline decisions (scale-free, it needs no calibration),
+    # on the samples it decided on evidence (not its warm-up's start prior, nor a disabled
+    # drive's held state: those samples are left out)
+    contact = [_decided(detect(rec, method="ours", params=params)) for rec in recordings]
     wheels: dict[str, WheelCalibration] = {}
     refs: dict[str, dict[str, float]] = {}
     for mid in ids:
         ys: list[FloatArray] = []
         Xs: list[FloatArray] = []
         last_ref = 0.0
-        for rec in recordings:
+        for rec, decided in zip(recordings, contact, strict=True):
             if mid not in rec.motors:
                 continue
-            seg = _segments(rec, mid)
+            seg = _segments(rec, mid, *decided[mid])
             if seg is None:
                 continue
             delta, z = _fit_segment(params, mid, seg, variant, n)
@@ -605,7 +719,7 @@ def calibrate(
             continue
         y = np.concatenate(ys)
         X = np.concatenate(Xs)
-        wheels[mid] = _final_wheel(params, y, X, angle_reference_rad=last_ref)[0]
+        wheels[mid] = _final_wheel(params, y, X, angle_reference_rad=last_ref, two_stage=True)[0]
     calibration = Calibration(
         wheels=MappingProxyType(wheels),
         variant=variant,

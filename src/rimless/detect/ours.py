@@ -126,6 +126,14 @@ from rimless.detect.calibration import WheelCalibration
 from rimless.detect.edges import refine_edges
 from rimless.detect.phasemap import PhaseMap
 from rimless.detect.probability import LAYER_ERROR, contact_probability
+from rimless.detect.result import (
+    LAYER_EDGES,
+    LAYER_HELD,
+    LAYER_MACHINE,
+    LAYER_MAP,
+    LAYER_NAMES,
+    LAYER_WARM_UP,
+)
 from rimless.detect.reversal import ReversalLevels
 from rimless.detect.stream import StreamInput, StreamOutput
 from rimless.detect.warmup import WarmUp
@@ -243,13 +251,6 @@ QUIET_FORGET = 0.5
 """Once per spoke period turned off its gait, the wheel's template memory is scaled by this, so
 that it relearns the current (its forgetting of 16 spoke periods would keep the old stances'
 labels for tens of periods, and publish them again once they sink under twice the band)."""
-LAYER_MACHINE, LAYER_MAP, LAYER_WARM_UP, LAYER_HELD, LAYER_EDGES = 0, 1, 2, 3, 4
-"""What published each decision (:attr:`OursCore.last_layers`): the state machine, the gait-phase
-map, the warm-up, or nothing (a disabled drive: the last decision held); offline also the edge
-refinement (:func:`decide_offline`: a decision it moved)."""
-LAYER_NAMES = ("machine", "map", "warm-up", "held", "edges")
-"""The names of the ``LAYER_*`` codes, indexed by code (the first three are also the keys of
-their error rates in :data:`rimless.detect.probability.LAYER_ERROR`)."""
 LOAD_MEMORY_SPOKES = 2.0
 """Memory, spoke periods turned, of whether the other wheels carry the load while a wheel's
 current is at its lowest (:meth:`OursCore._load_share`)."""

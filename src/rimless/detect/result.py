@@ -7,7 +7,25 @@ from dataclasses import dataclass
 
 from rimless._typing import FloatArray, UInt8Array
 
-__all__ = ["DetectionResult", "DetectionTraces"]
+__all__ = [
+    "LAYER_EDGES",
+    "LAYER_HELD",
+    "LAYER_MACHINE",
+    "LAYER_MAP",
+    "LAYER_NAMES",
+    "LAYER_WARM_UP",
+    "DetectionResult",
+    "DetectionTraces",
+]
+
+LAYER_MACHINE, LAYER_MAP, LAYER_WARM_UP, LAYER_HELD, LAYER_EDGES = 0, 1, 2, 3, 4
+"""What published each decision of ``ours`` (:attr:`DetectionTraces.layer`,
+:attr:`rimless.detect.ours.OursCore.last_layers`): the state machine, the gait-phase map, the
+warm-up, or nothing (a disabled drive: the last decision held); offline also the edge
+refinement (:func:`rimless.detect.ours.decide_offline`: a decision it moved)."""
+LAYER_NAMES = ("machine", "map", "warm-up", "held", "edges")
+"""The names of the ``LAYER_*`` codes, indexed by code (the first three are also the keys of
+their error rates in :data:`rimless.detect.probability.LAYER_ERROR`)."""
 
 
 @dataclass(frozen=True, slots=True)
