@@ -95,8 +95,8 @@ import numpy as np
 from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, Pooled
 from rimless.bench.robustness import PERTURBATIONS
 from rimless.detect import DetectionResult, detect
-from rimless.detect.ours import LAYER_HELD, LAYER_MAP
-from rimless.detect.ours import LAYER_NAMES as OURS_LAYER_NAMES
+from rimless.detect.result import LAYER_HELD, LAYER_MAP
+from rimless.detect.result import LAYER_NAMES as OURS_LAYER_NAMES
 from rimless.errors import RimlessError
 from rimless.evaluate import (
     ERROR_KINDS,
@@ -513,7 +513,7 @@ def score_suite(
 
 
 LAYER_NAMES = OURS_LAYER_NAMES[: LAYER_HELD + 1]
-"""What published a decision of ours online (:data:`rimless.detect.ours.LAYER_NAMES`), the rows
+"""What published a decision of ours online (:data:`rimless.detect.result.LAYER_NAMES`), the rows
 of :func:`layer_errors`; its last row is the reversed motion."""
 REVERSED_MIN_SPEED_RAD_S = 0.05
 """Reversed motion: turning against the direction of most of the wheel's scored samples

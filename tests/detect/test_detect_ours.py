@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from rimless.detect import DetectionResult, OursCore, StreamInput, ours, phasemap
-from rimless.detect.ours import LAYER_MACHINE
+from rimless.detect.result import LAYER_MACHINE
 from rimless.params import load_params
 from rimless.recording import Recording
 
@@ -205,7 +205,7 @@ def test_ours_keeps_a_lifted_rover_driven_by_an_operator_in_the_air(gain: float)
     after the first reversal the old direction's level (``docs/detection-log.md``, 2026-12-25,
     08:18 UTC)."""
     from rimless.detect.api import stream_input
-    from rimless.detect.ours import LAYER_WARM_UP
+    from rimless.detect.result import LAYER_WARM_UP
     from rimless.sim import simulate
 
     params = load_params(None)
@@ -450,7 +450,7 @@ def test_ours_offline_decides_again_only_what_the_map_did_not_publish() -> None:
     refinement after it moves rows only within its window of an edge."""
     from rimless.detect import decide_again, decide_offline, detect, stream_input
     from rimless.detect.edges import EDGE_WINDOW_S
-    from rimless.detect.ours import LAYER_MAP
+    from rimless.detect.result import LAYER_MAP
     from rimless.sim import simulate
 
     params = load_params(None)
@@ -484,7 +484,7 @@ def test_ours_result_names_the_layer_that_published_each_decision() -> None:
     row; offline, the gait-phase map where the rewound core's map decided a row again and the
     edge refinement where it moved one; None for the thesis detectors."""
     from rimless.detect import decide_again, detect, stream_input
-    from rimless.detect.ours import LAYER_EDGES, LAYER_HELD, LAYER_MAP, LAYER_NAMES
+    from rimless.detect.result import LAYER_EDGES, LAYER_HELD, LAYER_MAP, LAYER_NAMES
     from rimless.sim import simulate
 
     params = load_params(None)

@@ -123,7 +123,7 @@ def _observable(recording: Recording, wheel: str) -> np.ndarray:
 def analyze_recording(recording: Recording, job: FileJob, config: AnalyzeConfig) -> FileOutcome:
     """Analyse an in-memory recording (see :func:`analyze_file`); raises on a bad recording."""
     from rimless.detect import detect
-    from rimless.detect.ours import LAYER_WARM_UP
+    from rimless.detect.result import LAYER_WARM_UP
     from rimless.evaluate import evaluate
     from rimless.io import long_gap_note
     from rimless.params import load_params

@@ -44,7 +44,7 @@ class DetectionTraces:
             None for the other detectors.
         static_upper_a: likewise the upper bound b_u, A.
         layer: "ours" only (else None): what published each decision, a
-            ``rimless.detect.ours.LAYER_*`` code (names in ``LAYER_NAMES``): the state
+            ``LAYER_*`` code (names in :data:`LAYER_NAMES`): the state
             machine, the gait-phase map, the warm-up, a disabled drive's held decision, or
             (offline) the edge refinement that moved it.
     """

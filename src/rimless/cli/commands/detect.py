@@ -138,7 +138,7 @@ def _layer_shares(layer: UInt8Array | None) -> tuple[float, float, float] | None
         return None
     import numpy as np
 
-    from rimless.detect.ours import LAYER_EDGES, LAYER_MACHINE, LAYER_MAP, LAYER_WARM_UP
+    from rimless.detect.result import LAYER_EDGES, LAYER_MACHINE, LAYER_MAP, LAYER_WARM_UP
 
     counts = np.bincount(layer, minlength=LAYER_EDGES + 1)
     published = counts[[LAYER_WARM_UP, LAYER_MAP, LAYER_MACHINE, LAYER_EDGES]]
