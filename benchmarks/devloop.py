@@ -51,6 +51,7 @@ replaces a module constant in every worker before detecting (a literal, read by
     python benchmarks/devloop.py layers benchmark --cache /tmp/rimless-dev
     python benchmarks/devloop.py truthmap benchmark --cache /tmp/rimless-dev
     python benchmarks/devloop.py errors benchmark --cache /tmp/rimless-dev
+    python benchmarks/devloop.py calibration benchmark --cache /tmp/rimless-dev
 
 ``score --method always-contact`` scores the trivial detector that publishes contact on
 every sample, the baseline a detector has to beat where a gait is nearly always on the ground.
@@ -63,7 +64,9 @@ samples our gait-phase map publishes against the truth's own map of each run
 (:func:`truth_map_errors`: how much better a map could decide from the angle alone).
 ``errors`` counts our detector's wrong decisions by kind and run length
 (:func:`error_kinds`, :func:`rimless.evaluate.error_kind_counts`: late and early touchdowns and
-liftoffs, air gaps in a stance and bridged ones, missed and false stances).
+liftoffs, air gaps in a stance and bridged ones, missed and false stances). ``calibration``
+runs ``rimless calibrate`` on each run alone against the simulator's true gains, offsets and
+angle references (:func:`calibration_errors`).
 ``--perturb NAME`` detects and scores every run perturbed by one of the benchmark's
 robustness perturbations (:data:`rimless.bench.robustness.PERTURBATIONS`, e.g.
 ``offset-0.3A``), drawn from the run's own seed; ``--perturb inertia-oracle`` scores the runs
@@ -94,7 +97,7 @@ import numpy as np
 
 from rimless.bench.quality import CURRENT_GAINS, DRIVING_CASES, Pooled
 from rimless.bench.robustness import PERTURBATIONS
-from rimless.detect import DetectionResult, detect
+from rimless.detect import DetectionResult, calibrate, detect
 from rimless.detect.result import LAYER_HELD, LAYER_MAP
 from rimless.detect.result import LAYER_NAMES as OURS_LAYER_NAMES
 from rimless.errors import RimlessError
@@ -748,10 +751,88 @@ def differences(before: dict[str, dict[str, Any]], after: dict[str, dict[str, An
     return lines
 
 
+CALIBRATION_COLUMNS = ("gain ratio", "offset error per unit gain, A", "angle reference error, rad")
+"""The columns of :func:`calibration_errors`."""
+
+
+def _calibration_errors(job: _CountJob) -> Any:
+    # `rimless calibrate` on one cached run alone, each wheel against the simulator's truth: a
+    # row per wheel, a column per CALIBRATION_COLUMNS (NaN: the gain not identified, or no truth)
+    spec, path, settings, perturbation = job
+    apply_settings(settings)
+    rec = _recording(path, spec, perturbation)
+    params = spec.params(load_params())
+    period = 2.0 * math.pi / params.geometry.spoke_count
+    rows = []
+    for mid, wheel in sorted(calibrate([rec], params=params).calibration.wheels.items()):
+        gain = rec.attrs.get(f"ground_truth_current_gain_{mid}")
+        offset = rec.attrs.get(f"ground_truth_current_offset_a_{mid}")
+        ref = rec.attrs.get(f"ground_truth_angle_reference_rad_{mid}")
+        row = [math.nan] * 3
+        if gain is not None and offset is not None:
+            g = float(gain)
+            if wheel.gain_identified:
+                row[0] = wheel.gain / g
+            row[1] = (wheel.offset_a - float(offset)) / g
+        if ref is not None:
+            d = (wheel.angle_reference_rad - float(ref)) % period
+            row[2] = min(d, period - d)
+        rows.append(row)
+    return np.array(rows, dtype=np.float64).reshape(-1, 3)
+
+
+def calibration_errors(
+    name: str,
+    *,
+    cache: Path,
+    settings: Sequence[tuple[str, str, Any]] = (),
+    jobs: int = 2,
+    probe_seed: int = PROBE_SEED,
+    perturbation: str | None = None,
+) -> dict[str, Any]:
+    """:func:`rimless.detect.calibrate` on every cached run of suite ``name`` alone, each wheel
+    against the simulator's ``ground_truth_current_gain_<id>``, ``..._offset_a_<id>`` and
+    ``ground_truth_angle_reference_rad_<id>``: per gain key (as :func:`score_suite` pools
+    them) an array, a row per wheel, a column per :data:`CALIBRATION_COLUMNS` (the fitted
+    gain over the true one, the fitted offset less the true one over the true gain, the angle
+    reference's distance modulo the spoke period; NaN where not identified)."""
+    specs = _cached_runs(name, cache=cache, probe_seed=probe_seed, perturbation=perturbation)
+    work = [(s, str(_path(cache, name, s)), tuple(settings), perturbation) for s in specs]
+    pooled: dict[str, list[Any]] = {}
+    for spec, rows in zip(specs, _map(_calibration_errors, work, jobs=jobs), strict=True):
+        gain_key = _gain_key(name, spec)
+        assert gain_key is not None  # (_cached_runs: scored runs only)
+        pooled.setdefault(gain_key, []).append(rows)
+    return {k: np.concatenate(v) for k, v in pooled.items()}
+
+
+def calibration_lines(label: str, rows: Any) -> list[str]:
+    """:func:`calibration_errors`' rows of one gain key as text: medians and 90th percentiles."""
+    ratio = rows[:, 0][np.isfinite(rows[:, 0])]
+    offset = np.abs(rows[:, 1][np.isfinite(rows[:, 1])])
+    angle = np.degrees(rows[:, 2][np.isfinite(rows[:, 2])])
+
+    def pair(values: Any, pattern: str) -> str:
+        if values.size == 0:
+            return "-"
+        middle, high = pattern.format(np.median(values)), pattern.format(np.quantile(values, 0.9))
+        return f"{middle} (90 %: {high})"
+
+    log_ratio = np.abs(np.log(ratio)) if ratio.size else ratio
+    median_ratio = f"{np.median(ratio):.3f}" if ratio.size else "-"
+    return [
+        f"{label}: {rows.shape[0]} wheels, {ratio.size} gains identified",
+        f"  gain: median ratio to the true {median_ratio}, |log ratio| {pair(log_ratio, '{:.3f}')}",
+        f"  offset error per unit gain: |.| {pair(offset, '{:.3f}')} A",
+        f"  angle reference error: {pair(angle, '{:.1f}')} deg",
+    ]
+
+
 _COUNTERS: dict[str, tuple[Callable[..., dict[str, Any]], Callable[[str, Any], list[str]]]] = {
     "layers": (layer_errors, layer_lines),
     "truthmap": (truth_map_errors, truth_map_lines),
     "errors": (error_kinds, error_kind_lines),
+    "calibration": (calibration_errors, calibration_lines),
 }
 """The counting commands: what counts, and how its counts print."""
 
@@ -786,6 +867,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         ("layers", "our detector's errors per publishing layer and in reversed motion"),
         ("truthmap", "our gait-phase map's decisions against the truth's own map"),
         ("errors", "our detector's wrong decisions by kind (late, early, gaps) and run length"),
+        ("calibration", "rimless calibrate on each run against the simulator's gains and offsets"),
     ):
         counter = sub.add_parser(command, help=helptext)
         counter.add_argument("suite", choices=SUITES)
@@ -828,7 +910,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 perturbation=args.perturb,
             )
             for gain_key, counts in sorted(pooled.items()):
-                label = f"{args.suite}{perturbed} ours/online gain {gain_key}"
+                who = "calibrate" if args.command == "calibration" else "ours/online"
+                label = f"{args.suite}{perturbed} {who} gain {gain_key}"
                 print("\n".join(lines_of(label, counts)))
             return 0
         if args.per_run is not None:

@@ -375,3 +375,28 @@ def test_inertia_oracle_removes_the_drive_chains_inertia_current(devloop: Module
     np.testing.assert_array_equal(out.motors["01"].velocity_rad_s, w)
     with pytest.raises(RimlessError, match=r"r\.h5: no ground_truth_current_gain_01"):
         devloop.inertia_oracle(dataclasses.replace(rec, attrs={}), spec)
+
+
+def test_calibration_errors_compare_each_wheel_with_the_simulators_truth(
+    devloop: ModuleType,
+    monkeypatch: pytest.MonkeyPatch,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """A row per wheel of the scored runs, per gain; a fitted gain near the true one."""
+    scores = _tiny_benchmark(devloop, monkeypatch, tmp_path)
+    rows = devloop.calibration_errors("benchmark", cache=tmp_path, jobs=1)
+    assert sorted(rows) == sorted(scores.pooled)
+    for got in rows.values():
+        assert got.shape[1] == len(devloop.CALIBRATION_COLUMNS)
+        assert got.shape[0] % 6 == 0  # (six wheels a rover run)
+        ratio = got[:, 0][np.isfinite(got[:, 0])]
+        assert ratio.size > 0
+        assert np.all(ratio > 0.0)
+        assert 0.3 < float(np.median(ratio)) < 3.0
+        angle = got[:, 2]
+        assert np.all((angle >= 0.0) & (angle <= np.pi / 3.0 + 1e-12))  # half a period, n = 3
+    assert devloop.main(["calibration", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "benchmark calibrate gain 1: " in out
+    assert "offset error per unit gain" in out
