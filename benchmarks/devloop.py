@@ -605,16 +605,18 @@ def _pooled_counts(
     jobs: int = 2,
     probe_seed: int = PROBE_SEED,
     perturbation: str | None = None,
+    combine: Callable[[list[Any]], Any] = sum,
 ) -> dict[str, Any]:
-    # counter's integer array of every cached run of suite `name`, summed per gain key
+    # counter's array of every cached run of suite `name`, combined per gain key (summed, or
+    # as `combine` makes one of the runs' arrays in their order)
     specs = _cached_runs(name, cache=cache, probe_seed=probe_seed, perturbation=perturbation)
     work = [(s, str(_path(cache, name, s)), tuple(settings), perturbation) for s in specs]
-    pooled: dict[str, Any] = {}
+    per_gain: dict[str, list[Any]] = {}
     for spec, counts in zip(specs, _map(counter, work, jobs=jobs), strict=True):
         gain_key = _gain_key(name, spec)
         assert gain_key is not None  # (_cached_runs: scored runs only)
-        pooled[gain_key] = pooled.get(gain_key, 0) + counts
-    return pooled
+        per_gain.setdefault(gain_key, []).append(counts)
+    return {k: combine(v) for k, v in per_gain.items()}
 
 
 TRUTH_MAP_COLUMNS = (
@@ -781,29 +783,15 @@ def _calibration_errors(job: _CountJob) -> Any:
     return np.array(rows, dtype=np.float64).reshape(-1, 3)
 
 
-def calibration_errors(
-    name: str,
-    *,
-    cache: Path,
-    settings: Sequence[tuple[str, str, Any]] = (),
-    jobs: int = 2,
-    probe_seed: int = PROBE_SEED,
-    perturbation: str | None = None,
-) -> dict[str, Any]:
+def calibration_errors(name: str, *, cache: Path, **options: Any) -> dict[str, Any]:
     """:func:`rimless.detect.calibrate` on every cached run of suite ``name`` alone, each wheel
     against the simulator's ``ground_truth_current_gain_<id>``, ``..._offset_a_<id>`` and
     ``ground_truth_angle_reference_rad_<id>``: per gain key (as :func:`score_suite` pools
     them) an array, a row per wheel, a column per :data:`CALIBRATION_COLUMNS` (the fitted
     gain over the true one, the fitted offset less the true one over the true gain, the angle
-    reference's distance modulo the spoke period; NaN where not identified)."""
-    specs = _cached_runs(name, cache=cache, probe_seed=probe_seed, perturbation=perturbation)
-    work = [(s, str(_path(cache, name, s)), tuple(settings), perturbation) for s in specs]
-    pooled: dict[str, list[Any]] = {}
-    for spec, rows in zip(specs, _map(_calibration_errors, work, jobs=jobs), strict=True):
-        gain_key = _gain_key(name, spec)
-        assert gain_key is not None  # (_cached_runs: scored runs only)
-        pooled.setdefault(gain_key, []).append(rows)
-    return {k: np.concatenate(v) for k, v in pooled.items()}
+    reference's distance modulo the spoke period; NaN where not identified). Options as
+    :func:`score_suite`'s (``cache``, ``settings``, ``jobs``, ``probe_seed``, ``perturbation``)."""
+    return _pooled_counts(_calibration_errors, name, cache=cache, combine=np.concatenate, **options)
 
 
 def calibration_lines(label: str, rows: Any) -> list[str]:

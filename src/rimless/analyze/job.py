@@ -122,7 +122,7 @@ def _observable(recording: Recording, wheel: str) -> np.ndarray:
 
 def analyze_recording(recording: Recording, job: FileJob, config: AnalyzeConfig) -> FileOutcome:
     """Analyse an in-memory recording (see :func:`analyze_file`); raises on a bad recording."""
-    from rimless.detect import detect
+    from rimless.detect import Calibration, calibrate, detect
     from rimless.detect.result import LAYER_WARM_UP
     from rimless.evaluate import evaluate
     from rimless.io import long_gap_note
@@ -145,10 +145,22 @@ def analyze_recording(recording: Recording, job: FileJob, config: AnalyzeConfig)
     observable = {w: _observable(recording, w) for w in recording.motor_ids}
     results: dict[str, Any] = {}
     errors: list[str] = []
+    # the thesis detectors offline calibrate themselves on the whole recording, as detect()
+    # does without a calibration: fitted once (by the first that needs it), shared by all
+    shared: list[Calibration] = []
     for spec in config.detectors:
         try:
+            calibration = None
+            if spec.method != "ours" and not spec.online:
+                if not shared:
+                    shared.append(calibrate([recording], params=params).calibration)
+                calibration = shared[0]
             results[spec.label] = detect(
-                recording, method=spec.method, online=spec.online, params=params
+                recording,
+                method=spec.method,
+                online=spec.online,
+                params=params,
+                calibration=calibration,
             )
         except Exception as exc:  # one detector failing must not hide the others
             errors.append(f"{spec.label}: {_message(exc)}")

@@ -26,7 +26,7 @@ import numpy as np
 
 from rimless.bench.report import Section
 from rimless.bench.targets import QUALITY_GAINS, QUALITY_METRICS, planned_target
-from rimless.detect import METHODS, detect
+from rimless.detect import METHODS, calibrate, detect
 from rimless.evaluate import ERROR_KINDS, Evaluation, evaluate, probability_scores
 from rimless.params import load_params
 from rimless.recording import Recording
@@ -226,9 +226,13 @@ def _run_suite(
     results: dict[str, dict[str, list[_Run]]] = {k: {n: [] for n in names} for k in keys}
     for _, spec, params, gain, rec in simulate_runs(specs, gains, progress=progress, label=name):
         key = _OWN if gain is None else f"{gain:g}"
+        # (the thesis detectors offline calibrate themselves on the whole recording, as detect()
+        # does without a calibration: fitted once, shared by both, the same calibration)
+        shared = calibrate([rec], params=params).calibration
         for method in METHODS:
             for online in (False, True):
-                res = detect(rec, method=method, online=online, params=params)
+                given = shared if method != "ours" and not online else None
+                res = detect(rec, method=method, online=online, params=params, calibration=given)
                 det = f"{method}/{'online' if online else 'offline'}"
                 results[key][det].append((spec.name, rec, res.contact, res.probability))
     detectors: dict[str, Any] = {}

@@ -240,9 +240,7 @@ class WarmUp:
             n_i = max(int(self._rows[i]), 1)
             # (only the rows in which the wheel turned: at a standstill a free wheel's current
             # is the sensor's offset, without the friction current of the air level)
-            turned = moving[-n_i:, i]
-            if not turned.any():
-                turned = np.ones(turned.shape, dtype=bool)
+            turned = _turned_rows(moving[-n_i:, i])
             col = rows[-n_i:, i][turned]
             air = col[states[-n_i:, i][turned] == 0]
             # the median over the provisional air if there is enough of it, else over the period
@@ -434,6 +432,13 @@ def append_sample(
     return count + 1
 
 
+def _turned_rows(moving: np.ndarray) -> np.ndarray:
+    # per column of `moving` (rows, or rows x wheels): the rows in which the wheel turned, or
+    # every row if it turned in none of them
+    keep: np.ndarray = moving | ~moving.any(axis=0)
+    return keep
+
+
 def _moving_stats(
     values: np.ndarray, moving: np.ndarray, quantile: float, *, absolute: bool = False
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -443,8 +448,7 @@ def _moving_stats(
     if moving.all():
         ref = np.zeros(values.shape[1]) if absolute else np.median(values, axis=0)
         return ref, np.quantile(np.abs(values - ref), quantile, axis=0)
-    keep = moving | ~moving.any(axis=0)
-    masked = np.where(keep, values, np.nan)
+    masked = np.where(_turned_rows(moving), values, np.nan)
     ref = np.zeros(values.shape[1]) if absolute else np.nanmedian(masked, axis=0)
     return ref, np.nanquantile(np.abs(masked - ref), quantile, axis=0)
 
