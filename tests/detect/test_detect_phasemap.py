@@ -490,3 +490,56 @@ def test_phase_map_finds_quiet_air_above_a_level_locked_below_it() -> None:
     same = PhaseMap(1, N, crossing_margin=3.0)
     _run(same, pos, cur, sigma=0.02, level=-0.3)
     assert (same.labels[0][air] == 1).all()
+
+
+def _learnt_with_peers(
+    cur_of_frac: np.ndarray, *, levels: list[float], load_elsewhere: bool = True
+) -> PhaseMap:
+    # wheels turning forwards at one sample per bin for ten spoke periods, the same current
+    # shape at angles a third of the period apart, noise 0.02; wheel i's per-sample air level
+    # levels[i]; whether the other wheels carry the load while wheel 0 is at its lowest
+    m = len(levels)
+    rng = np.random.default_rng(6)
+    pm = PhaseMap(m, N, crossing_margin=3.0)
+    pm.load_elsewhere[0] = load_elsewhere
+    ones = np.ones(m)
+    shifts = np.arange(m) * (BINS // 3)
+    prev: np.ndarray | None = None
+    for k in range(10 * BINS):
+        pos = (k + shifts + 0.5) * PERIOD / BINS
+        cur = cur_of_frac[(k + shifts) % BINS] + rng.normal(0.0, 0.02, m)
+        dphi = np.zeros(m) if prev is None else np.abs(pos - prev)
+        prev = pos
+        pm.step(
+            pos,
+            dphi,
+            ones,
+            cur,
+            np.full(m, 0.02),
+            ones,
+            np.asarray(levels),
+            np.ones(m, dtype=bool),
+            np.ones(m, dtype=bool),
+        )
+    return pm
+
+
+def test_phase_map_takes_the_other_wheels_air_level_for_a_short_air_phase() -> None:
+    # a stance bump on 85 % of the period and the air, at 0.05 A, on the rest: too short for a
+    # flat bottom; wheel 0's per-sample air level is locked far above (every bin reads
+    # contact), the other wheels' is the air's
+    frac = (np.arange(BINS) + 0.5) / BINS
+    bump = np.where(frac < 0.85, 0.05 + np.sin(math.pi * frac / 0.85), 0.05)
+    air = np.abs(frac - 0.925) < 0.05
+    top = np.abs(frac - 0.4) < 0.3
+    pm = _learnt_with_peers(bump, levels=[2.0, 0.05, 0.05])
+    assert (pm.labels[0][air] == 0).all()
+    assert (pm.labels[0][top] == 1).all()
+    assert abs(pm.level[0] - 0.05) < 0.02
+    # with one other wheel only, nothing to take a median of: the air is not found
+    alone = _learnt_with_peers(bump, levels=[2.0, 0.05])
+    assert (alone.labels[0][air] == 1).all()
+    # nor where the other wheels do not carry the load at wheel 0's lowest (a synchronous
+    # gait: its wheels reach their stances' flat negative ends together, at that level)
+    together = _learnt_with_peers(bump, levels=[2.0, 0.05, 0.05], load_elsewhere=False)
+    assert (together.labels[0][air] == 1).all()

@@ -695,6 +695,14 @@ class PhaseMap:
                     noise=sigma,
                     forward=forward,
                 )
+            if flat is None and self.load_elsewhere[i]:
+                # the other wheels' air level, where they carry the load while this wheel is at
+                # its lowest (a tripod's other group, rough ground): the air current is friction
+                # and offset, the same drive and sensor on every wheel, and a short air phase
+                # between a stance's negative end and the next touchdown is no flat bottom; not
+                # on a synchronous gait, whose wheels reach their stances' flat negative ends
+                # together, at that level (docs/detection-log.md, 2026-12-25, 11:57 UTC)
+                flat = self._peer_level(i, slot)
             alt = small_median(t) if flat is None else flat
             lab2 = self._classify(t - alt, th, direction, scale, transfer)
             n_air2 = self.bins - int(np.count_nonzero(lab2))
@@ -722,6 +730,20 @@ class PhaseMap:
         decisive = ((lab == 1) | (th <= AIR_FRACTION * a_t)).tolist()
         self._install(i, lab.tolist(), decisive, old, direction)
         self._known[i] = True
+
+    def _peer_level(self, i: int, slot: int) -> float | None:
+        # the median air level of the other wheels whose map is reliable and whose template in
+        # force turns the way slot does and has its air level (None: fewer than two of them)
+        backward = slot % 2
+        levels = sorted(
+            self._level[j]
+            for j in range(self.m)
+            if j != i
+            and self._slot[j] == 2 * j + backward
+            and self._level_ok[j]
+            and self._reliable(j)
+        )
+        return levels[len(levels) // 2] if len(levels) >= 2 else None
 
     def _visit_spread(self, slot: int) -> np.ndarray:
         # each bin's standard deviation of the current over its visits (template `slot`): the
