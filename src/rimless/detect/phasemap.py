@@ -14,8 +14,10 @@ told contact from air: contact bins, and air bins whose band is narrow against t
 own excursion; a template without structure beyond its noise is a wheel in the air. The air
 level of the template is its median over its own air bins; if the per-sample air level leaves
 too few of them (it follows the decisions and may have locked off the air), the level of the
-template's longest flat stretch, if it is longer than a contact curve can stay in a band, else
-the template's median. :meth:`PhaseMap.low_flat_level` is the template's flat bottom
+template's longest flat stretch, if it is longer than a contact curve can stay in a band, or of
+its flat bottom or quiet flat stretch, or, where the other wheels carry the load while this one
+is at its lowest, the other wheels' median air level, else the template's median.
+:meth:`PhaseMap.low_flat_level` is the template's flat bottom
 (:func:`rimless.detect.template.low_flat_level`): ``ours`` moves a per-sample air level locked
 above the air there. A new classification does not start a stance in the middle of an air
 phase (:func:`hold_air_phase`): the air phase in progress keeps its old touchdown angle.
@@ -645,9 +647,9 @@ class PhaseMap:
             # too little air at the per-sample level: noise splits the air bins if that level is
             # off by a fraction of the band; the template's longest flat stretch, if long enough
             # to be air and within the band of the per-sample level (a flat stretch far from it
-            # is a stance's flat end, e.g. the negative end of a synchronous gait's stance),
-            # else the template's median (a symmetric contact curve without air has its median
-            # at the air level)
+            # is a stance's flat end, e.g. the negative end of a synchronous gait's stance), or
+            # the other levels below, else the template's median (a symmetric contact curve
+            # without air has its median at the air level)
             # (longer than a contact curve can stay in the band where it is widest)
             band_th = small_median(th)
             flat = flat_run_level(t, self._flat_run(slot, t, th), min_bins=scale * float(th.max()))
