@@ -816,13 +816,38 @@ def calibration_lines(label: str, rows: Any) -> list[str]:
     ]
 
 
-_COUNTERS: dict[str, tuple[Callable[..., dict[str, Any]], Callable[[str, Any], list[str]]]] = {
-    "layers": (layer_errors, layer_lines),
-    "truthmap": (truth_map_errors, truth_map_lines),
-    "errors": (error_kinds, error_kind_lines),
-    "calibration": (calibration_errors, calibration_lines),
+class _Counter(NamedTuple):
+    # a counting command: what counts, how its counts print, its help, whose figures they are
+    measure: Callable[..., dict[str, Any]]
+    lines: Callable[[str, Any], list[str]]
+    help: str
+    who: str = "ours/online"
+
+
+_COUNTERS = {
+    "layers": _Counter(
+        layer_errors,
+        layer_lines,
+        "our detector's errors per publishing layer and in reversed motion",
+    ),
+    "truthmap": _Counter(
+        truth_map_errors,
+        truth_map_lines,
+        "our gait-phase map's decisions against the truth's own map",
+    ),
+    "errors": _Counter(
+        error_kinds,
+        error_kind_lines,
+        "our detector's wrong decisions by kind (late, early, gaps) and run length",
+    ),
+    "calibration": _Counter(
+        calibration_errors,
+        calibration_lines,
+        "rimless calibrate on each run against the simulator's gains and offsets",
+        who="calibrate",
+    ),
 }
-"""The counting commands: what counts, and how its counts print."""
+"""The counting commands, by name."""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -851,13 +876,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     score.add_argument("--against", type=Path, help="print the runs that differ from this file")
     score.add_argument("--force", action="store_true", help="overwrite the --per-run file")
     counters = []
-    for command, helptext in (
-        ("layers", "our detector's errors per publishing layer and in reversed motion"),
-        ("truthmap", "our gait-phase map's decisions against the truth's own map"),
-        ("errors", "our detector's wrong decisions by kind (late, early, gaps) and run length"),
-        ("calibration", "rimless calibrate on each run against the simulator's gains and offsets"),
-    ):
-        counter = sub.add_parser(command, help=helptext)
+    for command, spec in _COUNTERS.items():
+        counter = sub.add_parser(command, help=spec.help)
         counter.add_argument("suite", choices=SUITES)
         counter.add_argument(
             "--set", dest="settings", action="append", default=[], metavar="M.NAME=V"
@@ -888,8 +908,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         apply_settings(settings)  # (fails here, not in a worker, on a constant that is not there)
         perturbed = f" ({args.perturb})" if args.perturb else ""
         if args.command in _COUNTERS:
-            count, lines_of = _COUNTERS[args.command]
-            pooled = count(
+            chosen = _COUNTERS[args.command]
+            pooled = chosen.measure(
                 args.suite,
                 cache=args.cache,
                 settings=settings,
@@ -898,9 +918,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 perturbation=args.perturb,
             )
             for gain_key, counts in sorted(pooled.items()):
-                who = "calibrate" if args.command == "calibration" else "ours/online"
-                label = f"{args.suite}{perturbed} {who} gain {gain_key}"
-                print("\n".join(lines_of(label, counts)))
+                label = f"{args.suite}{perturbed} {chosen.who} gain {gain_key}"
+                print("\n".join(chosen.lines(label, counts)))
             return 0
         if args.per_run is not None:
             check_writable(args.per_run, force=args.force)  # (before the work, not after)

@@ -178,6 +178,14 @@ def _tiny_benchmark(devloop: ModuleType, monkeypatch: pytest.MonkeyPatch, tmp_pa
     return devloop.score_suite("benchmark", cache=tmp_path, jobs=1)
 
 
+def _printed(
+    devloop: ModuleType, capsys: pytest.CaptureFixture[str], command: str, cache: Path
+) -> str:
+    # what the counting `command` prints for the cached benchmark (it succeeds)
+    assert devloop.main([command, "benchmark", "--cache", str(cache), "--jobs", "1"]) == 0
+    return capsys.readouterr().out
+
+
 def test_scores_pool_the_driving_runs_per_gain_like_evaluate(
     devloop: ModuleType,
     monkeypatch: pytest.MonkeyPatch,
@@ -236,8 +244,7 @@ def test_layer_errors_split_the_scored_samples_and_errors_of_the_scores(
         assert wrong == round((1.0 - want["accuracy"]) * samples)
         assert got[-1, 0] <= samples  # reversed motion: some of the scored samples
         assert (got[:, 1] <= got[:, 0]).all()
-    assert devloop.main(["layers", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
-    out = capsys.readouterr().out
+    out = _printed(devloop, capsys, "layers", tmp_path)
     assert "benchmark ours/online gain 1:" in out
     for name in (*devloop.LAYER_NAMES, "reversed motion"):
         assert f"  {name} " in out
@@ -322,8 +329,7 @@ def test_truth_map_errors_count_the_scored_samples_of_the_scores(
         assert 0 <= ours_m <= mapped <= n
         assert truth_m <= mapped
         assert truth >= 0.5 * n
-    assert devloop.main(["truthmap", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
-    out = capsys.readouterr().out
+    out = _printed(devloop, capsys, "truthmap", tmp_path)
     assert "benchmark ours/online gain 1: " in out
     assert "the truth's map" in out
 
@@ -343,8 +349,7 @@ def test_error_kinds_add_up_to_the_scores_errors(
         samples = int(got[-1, 0])
         assert samples == want["n_samples"]
         assert int(got[:-1].sum()) == round((1.0 - want["accuracy"]) * samples)
-    assert devloop.main(["errors", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
-    out = capsys.readouterr().out
+    out = _printed(devloop, capsys, "errors", tmp_path)
     assert "benchmark ours/online gain 1: " in out
     for kind in devloop.ERROR_KINDS:
         assert f"  {kind} " in out
@@ -396,7 +401,6 @@ def test_calibration_errors_compare_each_wheel_with_the_simulators_truth(
         assert 0.3 < float(np.median(ratio)) < 3.0
         angle = got[:, 2]
         assert np.all((angle >= 0.0) & (angle <= np.pi / 3.0 + 1e-12))  # half a period, n = 3
-    assert devloop.main(["calibration", "benchmark", "--cache", str(tmp_path), "--jobs", "1"]) == 0
-    out = capsys.readouterr().out
+    out = _printed(devloop, capsys, "calibration", tmp_path)
     assert "benchmark calibrate gain 1: " in out
     assert "offset error per unit gain" in out

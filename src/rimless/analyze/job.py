@@ -147,14 +147,14 @@ def analyze_recording(recording: Recording, job: FileJob, config: AnalyzeConfig)
     errors: list[str] = []
     # the thesis detectors offline calibrate themselves on the whole recording, as detect()
     # does without a calibration: fitted once (by the first that needs it), shared by all
-    shared: list[Calibration] = []
+    shared: Calibration | None = None
     for spec in config.detectors:
         try:
             calibration = None
             if spec.method != "ours" and not spec.online:
-                if not shared:
-                    shared.append(calibrate([recording], params=params).calibration)
-                calibration = shared[0]
+                if shared is None:
+                    shared = calibrate([recording], params=params).calibration
+                calibration = shared
             results[spec.label] = detect(
                 recording,
                 method=spec.method,
