@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rimless.detect import DetectionResult, OursCore, StreamInput, ours, phasemap
+from rimless.detect import DetectionResult, OursCore, StreamInput, machine, phasemap
 from rimless.detect.result import LAYER_MACHINE
 from rimless.params import load_params
 from rimless.recording import Recording
@@ -68,7 +68,7 @@ def test_ours_machine_spans_are_durations_not_sample_counts() -> None:
     spans = {}
     for rate_hz in (25.0, 50.0, 100.0, 200.0):
         core = OursCore(params, ["01", "02"], delta_s=1.0 / rate_hz)
-        spans[rate_hz] = (len(core.buf[0]), core._neg_samples)
+        spans[rate_hz] = (len(core.machine.buf[0]), core.machine.negative_samples)
     assert spans == {25.0: (2, 2), 50.0: (3, 2), 100.0: (4, 3), 200.0: (7, 5)}
 
 
@@ -245,17 +245,17 @@ def test_ours_recalls_each_directions_air_level_at_a_reversal() -> None:
     core = OursCore(params, ["01"], delta_s=1.0 / rate)
     core.process(block.rows(0, back))
     assert not core.warm[0]
-    forwards = core.b[0]
+    forwards = core.machine.b[0]
     core.process(block.rows(back, back + 1))
-    assert core.direction[0] == -1.0
-    assert core.b_turning[0] == [forwards, None]
-    core.b[0] = -0.05 - 0.3  # (as if followed in the backward air)
+    assert core.machine.direction[0] == -1.0
+    assert core.machine.b_turning[0] == [forwards, None]
+    core.machine.b[0] = -0.05 - 0.3  # (as if followed in the backward air)
     core.process(block.rows(back + 1, ahead + 1))
-    assert core.direction[0] == 1.0
-    held = core.b_turning[0][1]
+    assert core.machine.direction[0] == 1.0
+    held = core.machine.b_turning[0][1]
     assert held is not None
     assert abs(held + 0.35) < 0.01
-    assert abs(core.b[0] - forwards) < 0.01
+    assert abs(core.machine.b[0] - forwards) < 0.01
 
 
 def test_ours_holds_a_stance_whose_current_comes_back_into_the_band_briefly() -> None:
@@ -288,7 +288,7 @@ def test_ours_holds_a_stance_whose_current_comes_back_into_the_band_briefly() ->
     states = []
     for k in range(ends[4], ends[4] + 10):
         core.process(block.rows(k, k + 1))
-        states.append(core.z[0])
+        states.append(core.machine.z[0])
     assert 0 < states.index(0) <= 6
     assert not any(states[states.index(0) :])
 
@@ -358,7 +358,7 @@ def test_ours_publishes_a_stance_the_current_shows_where_the_map_says_air(
         block, stance = _stances_with_jittered_liftoffs(seed)
         with monkeypatch.context() as patch:
             if not stance_rule:
-                patch.setattr(ours, "STANCE_BANDS", math.inf)
+                patch.setattr(machine, "STANCE_BANDS", math.inf)
             if not grow_rule:
                 patch.setattr(phasemap, "grow_into_loud_air", _no_growth)
             core = OursCore(params, ["01"], delta_s=0.01)

@@ -22,6 +22,7 @@ from rimless.detect.calibration import (
     save_calibration,
 )
 from rimless.detect.edges import refine_edges, snap_edges
+from rimless.detect.machine import ResidualMachine
 from rimless.detect.modelterms import gravity_shape, spoke_deviation_rad
 from rimless.detect.ours import OursCore, decide_again, decide_offline
 from rimless.detect.phasemap import PhaseMap
@@ -51,6 +52,7 @@ __all__ = [
     "DetectionTraces",
     "OursCore",
     "PhaseMap",
+    "ResidualMachine",
     "ReversalLevels",
     "ShortContactFilter",
     "StaticCore",

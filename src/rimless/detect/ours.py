@@ -14,46 +14,14 @@ Before anything else the motor's ripple at its rotation frequency (thesis append
 rotor angle, ``gear_ratio x`` the encoder angle, and removed while the fit is significant
 (:class:`rimless.signal.RippleCanceller`); every current below is the current without it.
 
-The streaming state machine, all wheels at once (arrays of shape ``(motors,)``):
-
-- zones: ``y > th`` above, ``y < -th`` below, else the band;
-- free -> contact when ``y`` is above (touchdown), or below for ``NEGATIVE_S`` (the samples in
-  a row spanning it: 3 at 100 Hz) while the wheel turns (a load that drives the wheel, e.g.
-  downhill or at start-up; at a standstill a free wheel's current falls from the air level to
-  the sensor's offset) and does not brake (its speed ``BRAKE_FRACTION`` below its recent mean:
-  the speed loop's current braking the rotor at an operator's stop, in the air as on the
-  ground);
-- contact -> free, only while the wheel turns (a standing wheel's holding current settles
-  into the band as the speed loop's integrator unwinds), when ``y`` enters the band from below
-  and stays in it for ``LIFTOFF_CONFIRM_S`` (liftoff; a spoke transfer passes through the band
-  within a sample and goes on above: the wheel stays in contact; on rough ground a stance's
-  current comes back into the band for a few samples as the load moves between wheels, and a
-  gap published there ends in a false touchdown), or stays in the band, entered from
-  above, for longer than ``CROSSING_MARGIN`` (``PRIOR_AIR_MARGIN`` where the gait-phase
-  template says air at the angle) times the angle the band needs to be crossed (the
-  foot upright: the state is kept while the two hypotheses coincide): the smaller of the
-  contact curve's crossing ``2 th / slope`` and twice the angle of the descent that led into the
-  band (from ``2 th`` to ``th``, or from the touchdown if the residual has not reached ``2 th``
-  since, where the gait-phase map is not usable): a current that falls faster than the gravity
-  curve and stays is the load taken over by the other wheels, not the foot passing upright, and
-  an excursion that never showed a stance's curve (noise, the speed loop accelerating a free
-  wheel's rotor) is left after a few times its own length;
-- thresholds scale-free: ``th = max(K_SIGMA sigma_y, BAND_FRACTION A)`` with ``sigma`` the noise
-  (median of ``|dI|`` times 1.4826/sqrt 2, a robust standard deviation, tracked online by a
-  multiplicative quantile tracker started at the first nonzero ``|dI|``) and
-  ``A`` the contact amplitude (a running ``AMPLITUDE_QUANTILE`` quantile of ``|y|`` in
-  contact); ``y`` is the mean of the last ``L`` samples, ``L`` the smallest, from 1 up to
-  the samples spanning ``MAX_MEAN_S`` (4 at 100 Hz), that brings ``K_SIGMA sigma / sqrt(L)``
-  within ``BAND_FRACTION A`` (only noisy recordings pay latency);
-- the air level ``b`` starts as the median current over the first spoke period turned (a
-  symmetric contact curve and an air phase both have their median at ``b``) and then follows
-  the current in the air, with a memory of ``BASELINE_SPOKES`` spoke periods turned; one level
-  per direction of rotation (the friction current turns with the wheel), recalled at a
-  reversal, and after a wheel's first reversal, with none to recall, set from a flat stretch
-  above the carried level (:mod:`rimless.detect.reversal`).
-
-The per-sample loop is scalar Python over the wheels (for a handful of motors several times
-faster than numpy calls on arrays of that size).
+The state machine (:mod:`rimless.detect.machine`, the measurement layer): per wheel, zones of
+``y`` against a scale-free band ``th = max(K_SIGMA sigma_y, BAND_FRACTION A)`` (``sigma`` the
+noise, the running median of ``|dI|`` times 1.4826/sqrt 2; ``A`` the contact amplitude, a
+running ``AMPLITUDE_QUANTILE`` quantile of ``|y|`` in contact); a touchdown when ``y`` leaves
+the band upwards (or stays below it while the wheel turns and does not brake), a liftoff when
+it comes back into the band from a stance's negative end, or stays in the band, entered from
+above, for longer than the crossing angle of a foot upright; the air level ``b`` starts as
+the warm-up ends it and follows the current in the air, one level per direction of rotation.
 
 Gait-phase prior (:mod:`rimless.detect.phasemap`): on a periodic gait the contact state is a
 function of the encoder angle modulo the spoke period. A per-wheel template of ``sgn(w) I`` over
@@ -124,6 +92,12 @@ import numpy as np
 
 from rimless.detect.calibration import WheelCalibration
 from rimless.detect.edges import refine_edges
+from rimless.detect.machine import (
+    BASELINE_SPOKES,
+    CROSSING_MARGIN,
+    DIRECTION_DEADBAND_RAD_S,
+    ResidualMachine,
+)
 from rimless.detect.phasemap import PhaseMap
 from rimless.detect.probability import LAYER_ERROR, contact_probability
 from rimless.detect.result import (
@@ -134,7 +108,6 @@ from rimless.detect.result import (
     LAYER_NAMES,
     LAYER_WARM_UP,
 )
-from rimless.detect.reversal import ReversalLevels
 from rimless.detect.stream import StreamInput, StreamOutput
 from rimless.detect.warmup import WarmUp
 from rimless.params import Params
@@ -144,21 +117,11 @@ from rimless.signal.ripple import RippleCanceller
 __all__ = [
     "AMPLITUDE_QUANTILE",
     "BAND_FRACTION",
-    "BASELINE_SPOKES",
-    "BRAKE_FRACTION",
     "CONSENSUS_WHEELS",
-    "CROSSING_MARGIN",
-    "DEEP_FACTOR",
     "K_SIGMA",
-    "LIFTOFF_CONFIRM_S",
     "LOAD_MEMORY_SPOKES",
-    "MAX_MEAN_S",
-    "NEGATIVE_S",
-    "PRIOR_AIR_MARGIN",
     "QUIET_FORGET",
     "QUIET_PEAK_BANDS",
-    "STANCE_BANDS",
-    "STANCE_CONFIRM_S",
     "OursCore",
     "decide_again",
     "decide_offline",
@@ -170,65 +133,12 @@ BAND_FRACTION = 0.25
 """Band half-width as a fraction of the contact amplitude."""
 AMPLITUDE_QUANTILE = 0.9
 """The contact amplitude A is this quantile of |y| in contact."""
-MAX_MEAN_S = 0.03
-"""The residual is averaged over at most the samples spanning this long, s (noisy recordings; 4
-at 100 Hz). A time, as :data:`NEGATIVE_S`, so that another sample rate averages over as long
-(until 2026-12-24 both were counts, 4 and 3 samples: the same at 100 Hz; at 50 Hz and 200 Hz
-docs/detection-log.md, 2026-12-24, 22:25-23:15 UTC)."""
-CROSSING_MARGIN = 3.0
-"""A band entered from above is left to air after this many expected crossing angles."""
-NEGATIVE_S = 0.02
-"""Below the band for the samples in a row spanning this long means contact when coming from
-the air, s (3 samples at 100 Hz, at least 2)."""
-BASELINE_SPOKES = 1.0
-"""Memory of the air level, spoke periods turned."""
 CONSENSUS_WHEELS = 3
 """A flat bottom below zero is the air if this many wheels (and at least half of them) have
 their flat bottoms at that level (:meth:`OursCore._agreed`): with a sensor offset
 larger than the air current (-40 mA at SCOUT's 0.1x current scale) and every wheel's air level
 locked at power-up, the other wheels' air levels cannot vouch for it. Five-spoke tripods at
 current gain 0.3 on fresh simulator runs: 0.786 / 0.708 -> 0.863 / 0.847."""
-PRIOR_AIR_MARGIN = 1.0
-"""The band entered from above is the air after this many crossing angles (instead of
-``CROSSING_MARGIN``) where the gait-phase template, known but not necessarily published (its fit
-test alarmed within the last spoke period: irregular ground), labels the angle air decisively:
-the prior says a foot upright is not expected there. Benchmark gain 1 / 0.1 accuracy 0.893 /
-0.836 -> 0.897 / 0.837, touchdown recall 0.893 / 0.821 -> 0.907 / 0.826, val 0.894 -> 0.900, the
-other sets unchanged; 0.5 was within 0.001 of it."""
-DEEP_FACTOR = 1.0
-"""A liftoff from below needs the stance to have reached -DEEP_FACTOR th."""
-LIFTOFF_CONFIRM_S = 0.03
-"""A liftoff from below (the current back from the stance's negative end into the band) is taken
-once the current has been back in the band this long, s (at 100 Hz: four samples in a row;
-before 2026-12-22, two). A shorter stay is a stance whose load moves between the wheels, not
-an air phase: 30 ms is the shortest loss of contact that is one (a foot bouncing, two spokes
-handing the load over are shorter; :data:`rimless.evaluate.DEFAULT_MIN_AIR_S` counts touchdowns
-after that much air). Benchmark driving cases (MuJoCo 4.2.0), gain 1 / 0.1: accuracy 0.912 /
-0.863 -> 0.913 / 0.864, false touchdowns per true one 0.073 / 0.086 -> 0.064 / 0.087,
-touchdown recall 0.927 / 0.864 -> 0.922 / 0.869; generalization 0.921 -> 0.922 (false
-touchdowns 0.049 -> 0.043); 60 fresh simulator runs 0.880 -> 0.881 (0.108 -> 0.102); no run
-more than 0.003 worse. 20 ms: 0.912 / 0.864, false touchdowns 0.068 / 0.083; 50 ms: 0.913 / 0.866,
-touchdown recall at gain 1 0.915."""
-STANCE_BANDS = 2.0
-"""See ``STANCE_CONFIRM_S``: how far above the air level the residual must stay, in band
-half-widths."""
-STANCE_CONFIRM_S = 0.03
-"""Where the residual has stayed above ``STANCE_BANDS`` times the state machine's band this long,
-s, up to and with the present sample (at 100 Hz: four samples in a row), the gait-phase map's
-air is not published: the current shows a stance the template places elsewhere (a liftoff later
-than the learnt angle, a touchdown earlier, a stance on rough ground that the periodic prior
-does not hold), and the state machine, which has taken contact on the first sample above the
-band, publishes. The same 30 ms as ``LIFTOFF_CONFIRM_S``: a noise sample or two above the band
-is not a stance. Benchmark driving cases (MuJoCo 4.2.0, development scripts on the cached
-suites), online, gain 1 / 0.1: accuracy 0.914 / 0.865 -> 0.916 / 0.865, false touchdowns per
-true one 0.054 / 0.073 -> 0.052 / 0.071, latency p95 60 / 110 ms both (bench04, five-spoke
-tripod on rough ground, at gain 1 0.835 -> 0.864); offline 0.927 / 0.870 -> 0.929 / 0.870;
-generalization 0.926 -> 0.925 (gen19 0.855 -> 0.829: a wheel that stops keeps its state, and
-it stopped in the air); 60 fresh simulator runs 0.884 -> 0.886, false touchdowns 0.090 ->
-0.086. With ``STANCE_BANDS`` = 1, 0.917 / 0.866 and 0.886, but with AR(1) noise (pole 0.8) at
-gain 0.1 the false touchdowns rose 0.271 -> 0.388 (correlated noise stays above one band for
-30 ms; with 2: 0.286), and with every second sample (50 Hz) its touchdown recall 0.846 ->
-0.806 (with 2: 0.826)."""
 QUIET_PEAK_BANDS = 2.0
 """A wheel is off its gait when its residual has stayed inside the band for a spoke period
 turned while its gait-phase template's largest excursion from the air level (its stance's
@@ -250,17 +160,7 @@ LOAD_MEMORY_SPOKES = 2.0
 current is at its lowest (:meth:`OursCore._load_share`)."""
 _LOAD_MEAN_S = 0.08  # the currents compared across wheels are averaged over this long, s (so
 # that the largest of the other wheels' is not the largest of their noise)
-_SPEED_MEAN_S = 0.5  # the recent mean speed that braking is measured against, s
-BRAKE_FRACTION = 0.25
-"""A wheel brakes while its speed is more than this fraction below its recent mean (over
-``_SPEED_MEAN_S``): the residual below the band is then the speed loop's current braking the
-rotor, not a load that drives the wheel, and no touchdown (an operator's stop, in the air as on
-the ground). The devloop's ``operator`` suite, lifted rover at gain 1: 0.690 -> 0.778 with it;
-0.1, 0.05 and 0 gave 0.780 and cost its synchronous gait at gain 0.1 up to 0.5 points
-(``docs/detection-log.md``, 2026-12-25, 08:18 UTC)."""
-_DIRECTION_DEADBAND_RAD_S = 0.05
 _TURN_RAD = 2.0 * math.pi
-_QSTEP = 0.02  # relative step of the amplitude's quantile tracker (converged: +-2 % per sample)
 
 
 class OursCore:
@@ -285,52 +185,31 @@ class OursCore:
         self.n = n
         self.dt = float(delta_s)
         self.period = 2.0 * math.pi / n
-        self._sin_pin = math.sin(math.pi / n)
         # per-wheel state as Python lists: the per-sample loop is scalar (for a handful of
         # motors several times faster than numpy calls on arrays of that size)
         self.started = [False] * m
-        self._max_mean = self._run_samples(MAX_MEAN_S)
-        self._neg_samples = self._run_samples(NEGATIVE_S)
+        # the measurement layer: the state machine on the residual, with the air level and the
+        # contact amplitude (rimless.detect.machine)
+        self.machine = ResidualMachine(
+            m,
+            spoke_count=n,
+            delta_s=self.dt,
+            k_sigma=K_SIGMA,
+            band_fraction=BAND_FRACTION,
+            amplitude_quantile=AMPLITUDE_QUANTILE,
+        )
         # each wheel's start, until its air level is known (rimless.detect.warmup)
         self.warmup = WarmUp(
             m,
             spoke_count=n,
             delta_s=self.dt,
-            negative_samples=self._neg_samples,
+            negative_samples=self.machine.negative_samples,
             k_sigma=K_SIGMA,
             band_fraction=BAND_FRACTION,
             amplitude_quantile=AMPLITUDE_QUANTILE,
         )
-        self.b = [0.0] * m
-        # each wheel's air level as last followed while turning forwards / backwards (None: not
-        # yet), recalled at a reversal: the friction current turns with the wheel, so one
-        # direction's level is off by twice it in the other (benchmark driving cases under the
-        # `friction` perturbation, gain 1 / 0.1: 0.9025 / 0.8772 -> 0.9084 / 0.8790; unperturbed
-        # 0.9214 / 0.8823 -> 0.9215 / 0.8815; docs/detection-log.md, 2026-12-25, 07:20-10:20 UTC)
-        self.b_turning: list[list[float | None]] = [[None, None] for _ in range(m)]
-        # after a first reversal (none to recall), the new direction's air level from a flat
-        # stretch above the carried one (rimless.detect.reversal)
-        self.reversal = ReversalLevels(m, spoke_count=n, k_sigma=K_SIGMA)
         self.q_d = [0.0] * m  # median |dI|
         self.q_count = [0.0] * m
-        self.amp = [0.0] * m
-        self.direction = [1.0] * m
-        self.z = [1] * m
-        self.last_zone = [1.0] * m
-        self.band_rad = [0.0] * m
-        self.high_rad = [0.0] * m  # angle turned since y was last at least 2 th
-        self.descent_rad = [math.inf] * m  # that angle when the band was entered from above
-        self.neg_count = [0.0] * m
-        self.low = [0.0] * m
-        self.from_below_run = [0] * m  # samples in a row back in the band from below
-        self.quiet_rad = [0.0] * m  # angle turned since the residual was last out of the band
-        self._quiet_forgotten = [0] * m  # its spoke periods at the last forget (0: none yet)
-        # the run that is a liftoff, and the run above the band that the map's air does not
-        # override
-        self._lift_samples = self._run_samples(LIFTOFF_CONFIRM_S)
-        self._stance_samples = self._run_samples(STANCE_CONFIRM_S)
-        self.above_run = [0] * m  # samples in a row turning, the residual above STANCE_BANDS bands
-        self.buf = [[0.0] * self._max_mean for _ in range(m)]  # newest first
         self.pos_prev = [0.0] * m
         self.cur_prev = [0.0] * m
         self.map = PhaseMap(m, n, crossing_margin=CROSSING_MARGIN)
@@ -346,9 +225,6 @@ class OursCore:
         self.last_layers = np.zeros((0, m), dtype=np.uint8)
         # whether the other wheels carry the load while a wheel is at its lowest (_load_share)
         self._load_alpha = min(self.dt / _LOAD_MEAN_S, 1.0)
-        # each wheel's recent mean speed (braking: BRAKE_FRACTION below it)
-        self._speed_alpha = min(self.dt / _SPEED_MEAN_S, 1.0)
-        self._speed_mean = [0.0] * m
         self._load_mean = [0.0] * m
         self._load_mean_on = [False] * m
         self._shape: list[tuple[float, float, float] | None] = [None] * m
@@ -359,10 +235,6 @@ class OursCore:
     def warm(self) -> list[bool]:
         """Per wheel: still warming up (:attr:`rimless.detect.warmup.WarmUp.warm`)."""
         return self.warmup.warm
-
-    def _run_samples(self, duration_s: float) -> int:
-        # samples in a row that span `duration_s` after the first of them, at least two
-        return max(1 + round(duration_s / self.dt), 2)
 
     def process(self, block: StreamInput) -> StreamOutput:
         """One published decision per input row."""
@@ -378,13 +250,13 @@ class OursCore:
         pos_all = block.position_rad.tolist()
         vel_all = block.velocity_rad_s.tolist()
         en_all = block.enabled.tolist()
-        sin_pin = self._sin_pin
         sig_of_q = MAD_TO_SIGMA / math.sqrt(2.0)
         a_b_rad = BASELINE_SPOKES * self.period
         wheels = range(m)
         started, q_d, q_count = self.started, self.q_d, self.q_count
         pos_prev, cur_prev = self.pos_prev, self.cur_prev
         pmap = self.map
+        machine = self.machine
         ripple = self._ripple
         for k in range(rows):
             pos = pos_all[k]
@@ -415,6 +287,9 @@ class OursCore:
                     q, q_count[i] = track_median(q, q_count[i], abs(c - cur_prev[i]))
                     q_d[i] = q
                 sigma[i] = q * sig_of_q
+                if e:
+                    pos_prev[i] = pos[i]
+                    cur_prev[i] = c
             # 2. the warm-up (rimless.detect.warmup), while a wheel's air level is not known
             warmup = self.warmup
             if warmup.active:
@@ -423,193 +298,43 @@ class OursCore:
                     en,
                     sigma,
                     dphi,
-                    direction=self.direction,
+                    direction=machine.direction,
                     started=started,
-                    air_level=self.b,
-                    amplitude=self.amp,
+                    air_level=machine.b,
+                    amplitude=machine.amp,
                 ):
-                    self.z[i] = 0  # (ended at a flat stretch: the air)
+                    machine.z[i] = 0  # (ended at a flat stretch: the air)
             warm = warmup.warm
             z_warm = warmup.z
-            x = [0.0] * m
-            level = [0.0] * m
-            ev_y = [0.0] * m
-            ev_th = [0.0] * m
-            ev_cross = [False] * m
-            zones = [0.0] * m
-            followed = [False] * m
-            # 3. the state machine on the residual sgn(w) (I - b)
-            for i in wheels:
-                e = en[i]
-                v = vel[i]
-                if abs(v) > _DIRECTION_DEADBAND_RAD_S:
-                    new_d = 1.0 if v > 0.0 else -1.0
-                    if new_d != self.direction[i] and not warm[i] and e:
-                        held = self.b_turning[i]
-                        held[self.direction[i] < 0.0] = self.b[i]
-                        recalled = held[new_d < 0.0]
-                        if recalled is not None:
-                            self.b[i] = recalled
-                            self.reversal.stop(i)
-                        else:
-                            self.reversal.start(i)
-                    self.direction[i] = new_d
-                d = self.direction[i]
-                c = cur[i]
-                amp = self.amp[i]
-                sg = sigma[i]
-                dp = dphi[i]
-                if self.reversal.watching[i] and e and dp > 0.0:
-                    # (watched only once warm: ReversalLevels.start is called past the warm-up)
-                    # (the band of a single sample, the widest the machine uses)
-                    th_prev = max(K_SIGMA * sg, BAND_FRACTION * amp)
-                    peers_amp = sorted(self.amp[j] for j in wheels if j != i and not warm[j])
-                    structure = max(amp, peers_amp[len(peers_amp) // 2] if peers_amp else 0.0)
-                    air = self.reversal.step(
-                        i,
-                        dp,
-                        d * c,
-                        held=self.z[i] == 1,
-                        level=d * self.b[i],
-                        band=th_prev,
-                        sigma=sg,
-                        structure=structure,
-                    )
-                    if air is not None:
-                        self.b[i] = d * air
-                        self.z[i] = 0
-                b = self.b[i]
-                buf = self.buf[i]
-                buf.pop()
-                buf.insert(0, d * (c - b))
-                # averaging length: the least L with K sigma / sqrt(L) <= BAND_FRACTION A
-                need = min((K_SIGMA * sg) / max(BAND_FRACTION * amp, 1e-300), 1e3)
-                ell = min(max(math.ceil(need * need), 1), self._max_mean)
-                s = buf[0]
-                for j in range(1, ell):
-                    s += buf[j]
-                y = s / ell
-                th = max(K_SIGMA * sg / math.sqrt(ell), BAND_FRACTION * amp)
-                zone = 1.0 if y > th else (-1.0 if y < -th else 0.0)
-                zones[i] = zone
-                if e and zone != 0.0:
-                    self.quiet_rad[i] = 0.0
-                    self._quiet_forgotten[i] = 0
-                elif e:
-                    self.quiet_rad[i] += dp
-                if e:
-                    # (turning, far above the band: STANCE_CONFIRM_S)
-                    above = y > STANCE_BANDS * th and dp > 0.0
-                    self.above_run[i] = self.above_run[i] + 1 if above else 0
-                z = self.z[i]
-                low = self.low[i]
-                # contact -> free
-                in_band = zone == 0.0
-                # a liftoff comes from well below (the stance's negative end) back past -th/2
-                deep = min(low, y) if zone < 0.0 else (low if in_band else 0.0)
-                from_below = (
-                    in_band
-                    and self.last_zone[i] < 0.0
-                    and y > -0.5 * th
-                    and deep < -DEEP_FACTOR * th
-                )
-                band_rad = self.band_rad[i] + dp if in_band else 0.0
-                high_rad = 0.0 if y >= 2.0 * th else self.high_rad[i] + dp
-                descent = self.descent_rad[i]
-                if in_band and band_rad <= dp and self.last_zone[i] > 0.0:
-                    descent = high_rad  # entering the band from above
-                slope = max(max(amp, th), 1e-300) / sin_pin  # |dy/dpsi| near upright
-                # the crossing angle of the band: from the model's slope, or from the descent
-                # that led into it (th in y within `descent`) if that was steeper (the load taken
-                # over by other wheels, not the gravity curve: the current falls and stays)
-                # (where the gait-phase template says air at this angle, even while its fit
-                # test keeps it from being published, the stay is the air after one crossing)
-                margin = PRIOR_AIR_MARGIN if pmap.says_air(i) else CROSSING_MARGIN
-                timeout = margin * min(2.0 * th / slope, 2.0 * descent)
-                # (a liftoff from below only after LIFTOFF_CONFIRM_S in the band: a spoke
-                # transfer passes through it within one sample and goes on above, a stance's
-                # load shared back and forth leaves it again within a few)
-                below_run = self.from_below_run[i] + 1 if from_below else 0
-                lift_below = below_run >= self._lift_samples
-                # free -> contact
-                # (below the band counts only while the wheel turns: at a standstill a free
-                # wheel needs neither friction nor inertia torque, and its current falls from
-                # the air level, learnt while moving, to the sensor's offset)
-                turning = abs(v) >= _DIRECTION_DEADBAND_RAD_S
-                lift = z == 1 and in_band and turning and (lift_below or band_rad > timeout)
-                # (nor while the wheel brakes, its speed well below its recent mean: the speed
-                # loop's current braking the rotor, in the air as on the ground, is no load)
-                speed = abs(v)
-                mean_speed = self._speed_mean[i]
-                braking = speed < (1.0 - BRAKE_FRACTION) * mean_speed
-                if e:
-                    self._speed_mean[i] = mean_speed + self._speed_alpha * (speed - mean_speed)
-                neg = self.neg_count[i] + 1.0 if zone < 0.0 and turning and not braking else 0.0
-                touch = z == 0 and (zone > 0.0 or neg >= self._neg_samples)
-                z_new = 0 if lift else (1 if touch else z)
-                if touch and not lift and not pmap.usable(i):
-                    # (the descent into the band is measured from the touchdown at most: an
-                    # excursion that never reached 2 th is left after a few times its own
-                    # length, not after the crossing angle of a curve it never showed; not
-                    # where the gait-phase map is usable: there a weak stance's touchdown, at
-                    # gain 0.1 with many spokes, is held as before, and the air level, which
-                    # follows the published air, stays off its current)
-                    high_rad = 0.0
-                if warm[i]:
-                    z_new = z_warm[i]
-                if e:
-                    if not warm[i]:
-                        # adapt: air level in the air, amplitude in contact
-                        if z_new == 0 and in_band:
-                            b = b + min(dp / a_b_rad, 1.0) * (c - b)
-                            self.b[i] = b
-                            followed[i] = True
-                        elif z_new == 1 and dp > 0.0:
-                            step = _QSTEP * max(amp, th)
-                            if abs(y) > amp:
-                                amp = amp + step * AMPLITUDE_QUANTILE
-                            else:
-                                amp = amp + -step * (1.0 - AMPLITUDE_QUANTILE)
-                            self.amp[i] = amp
-                    self.z[i] = z_new
-                    if not in_band:
-                        self.last_zone[i] = zone
-                    self.band_rad[i] = band_rad
-                    self.high_rad[i] = high_rad
-                    self.descent_rad[i] = descent
-                    self.neg_count[i] = neg
-                    self.from_below_run[i] = below_run
-                    if lift_below:
-                        self.low[i] = 0.0
-                    elif not in_band:
-                        self.low[i] = deep
-                    pos_prev[i] = pos[i]
-                    cur_prev[i] = c
-                x[i] = d * c
-                level[i] = d * b
-                ev_y[i] = y
-                ev_th[i] = th
-                # holding contact through the band, entered from above, within the crossing
-                # angle (the foot upright): the contact hypothesis predicts ~0 as well
-                ev_cross[i] = z_new == 1 and in_band and self.last_zone[i] > 0.0
-                filt[k, i] = d * y + b
-                free[k, i] = b
-                cont[k, i] = b + d * amp
+            # 3. the state machine on the residual sgn(w) (I - b) (rimless.detect.machine)
+            machine.step(cur, vel, en, sigma, dphi, warm=warm, z_warm=z_warm, phase_map=pmap)
+            filt[k] = machine.filtered
+            free[k] = machine.free
+            cont[k] = machine.contact_current
             # 4. the gait-phase map learns and tests the sample (and whether the other wheels
             # carry the load while this one is at its lowest)
+            x = machine.x
             self._load_share(x, en, dphi)
             pmap.step(
-                pos, dphi, self.direction, x, sigma, self.amp, level, en, [not w for w in warm]
+                pos,
+                dphi,
+                machine.direction,
+                x,
+                sigma,
+                machine.amp,
+                machine.level,
+                en,
+                [not w for w in warm],
             )
             # 5. publish: the map where usable, else the warm-up or the machine; the probability
             for i in wheels:
                 if not en[i]:
                     prob[k, i] = self.p_pub[i]
                     continue
-                zp = z_warm[i] if warm[i] else self.z[i]
+                zp = z_warm[i] if warm[i] else machine.z[i]
                 layer = LAYER_WARM_UP if warm[i] else LAYER_MACHINE
-                residual: float | None = None if warm[i] else ev_y[i]
-                expected: float | None = 0.0 if ev_cross[i] else None
+                residual: float | None = None if warm[i] else machine.y[i]
+                expected: float | None = 0.0 if machine.cross[i] else None
                 # off its gait: the residual has stayed in the band for a spoke period turned
                 # although the template expects a stance that leaves it (a wheel lifted or
                 # hanging free after driving); the template's contact is not published, and
@@ -618,19 +343,22 @@ class OursCore:
                 # template's stances have shrunk)
                 off_gait = (
                     not warm[i]
-                    and self.quiet_rad[i] >= self.period
-                    and (self._quiet_forgotten[i] > 0 or pmap.peak[i] > QUIET_PEAK_BANDS * ev_th[i])
+                    and machine.quiet_rad[i] >= self.period
+                    and (
+                        machine.quiet_forgotten[i] > 0
+                        or pmap.peak[i] > QUIET_PEAK_BANDS * machine.th[i]
+                    )
                 )
                 if off_gait:
                     # (once per period: a wheel found off its gait after several quiet periods
                     # is forgotten once, not once per period it has been quiet)
-                    quiet_periods = int(self.quiet_rad[i] / self.period)
-                    if quiet_periods > self._quiet_forgotten[i]:
-                        self._quiet_forgotten[i] = quiet_periods
+                    quiet_periods = int(machine.quiet_rad[i] / self.period)
+                    if quiet_periods > machine.quiet_forgotten[i]:
+                        machine.quiet_forgotten[i] = quiet_periods
                         pmap.forget(i, QUIET_FORGET)
                 # the current above STANCE_BANDS bands for STANCE_CONFIRM_S: a stance, whatever the
                 # template says (the machine, in contact since the first sample above, publishes)
-                stance_shown = not warm[i] and self.above_run[i] >= self._stance_samples
+                stance_shown = not warm[i] and machine.stance_shown(i)
                 if pmap.usable(i) and not (
                     (off_gait and pmap.label(i) == 1) or (stance_shown and pmap.label(i) == 0)
                 ):
@@ -644,10 +372,10 @@ class OursCore:
                         # the state machine adopts the map's belief (so it cannot be held in
                         # contact while the map knows the wheel is in the air), and the air
                         # level follows the current wherever the map says air
-                        self.z[i] = zp
-                        if zp == 0 and not followed[i] and dphi[i] > 0.0:
-                            b = self.b[i]
-                            self.b[i] = b + min(dphi[i] / a_b_rad, 1.0) * (cur[i] - b)
+                        machine.z[i] = zp
+                        if zp == 0 and not machine.followed[i] and dphi[i] > 0.0:
+                            b = machine.b[i]
+                            machine.b[i] = b + min(dphi[i] / a_b_rad, 1.0) * (cur[i] - b)
                 elif (
                     zp == 0
                     and not warm[i]
@@ -663,7 +391,7 @@ class OursCore:
                     # stances); the machine keeps its own state
                     zp = 1
                 # a stalled or jammed wheel (not turning, current above the band): contact
-                if dphi[i] <= 0.0 and zones[i] > 0.0 and not warm[i]:
+                if dphi[i] <= 0.0 and machine.zone[i] > 0.0 and not warm[i]:
                     zp = 1
                 self.z_pub[i] = zp
                 layers[k, i] = layer
@@ -671,8 +399,8 @@ class OursCore:
                     zp,
                     prior_error=LAYER_ERROR[LAYER_NAMES[layer]],
                     residual=residual,
-                    band=ev_th[i],
-                    amplitude=self.amp[i],
+                    band=machine.th[i],
+                    amplitude=machine.amp[i],
                     k_sigma=K_SIGMA,
                     amplitude_quantile=AMPLITUDE_QUANTILE,
                     expected=expected,
@@ -750,14 +478,14 @@ class OursCore:
         i = due
         self.unlock_rad[i] = 0.0
         self._shape[i] = self.map.shape(i)  # (for _load_share, once per period turned)
-        d = self.direction[i]
-        th = BAND_FRACTION * self.amp[i]
+        d = self.machine.direction[i]
+        th = BAND_FRACTION * self.machine.amp[i]
         # the flat bottom must be above zero (friction), or above the band below the median
         # of the other wheels' air levels (the same drive and sensor on every wheel, and a
         # sensor offset, -40 mA on SCOUT at 0.1x current scale, can put the air below zero),
         # or agree with the flat bottoms of CONSENSUS_WHEELS wheels
         peers = sorted(
-            self.direction[j] * self.b[j]
+            self.machine.direction[j] * self.machine.b[j]
             for j in range(len(self.warm))
             if j != i and not self.warm[j]
         )
@@ -774,8 +502,8 @@ class OursCore:
             flat = self.map.flat_level_near(i, level=peer_air)
         if flat is None:
             return
-        if flat < d * self.b[i] - th:
-            self.b[i] = d * flat
+        if flat < d * self.machine.b[i] - th:
+            self.machine.b[i] = d * flat
 
     def _agreed(self, i: int, bottom: float, *, within: float) -> bool:
         # whether the flat bottoms (whatever their sign) of CONSENSUS_WHEELS wheels, wheel i
@@ -864,7 +592,7 @@ def decide_offline(core: OursCore, block: StreamInput) -> StreamOutput:
             contact[:, i],
             block.enabled[:, i],
             sample_rate_hz=1.0 / core.dt,
-            deadband_rad_s=_DIRECTION_DEADBAND_RAD_S,
+            deadband_rad_s=DIRECTION_DEADBAND_RAD_S,
         )
         p = probability[:, i]
         moved = refined != contact[:, i]

@@ -6,7 +6,7 @@ meanwhile and ends each wheel's warm-up with its air level and contact amplitude
 
 The provisional decision starts at contact (a rover at power-up stands on its wheels) and
 follows provisional evidence: the mean of the currents over the last ``NEGATIVE_S``
-(:data:`rimless.detect.ours.NEGATIVE_S`) out of a band
+(:data:`rimless.detect.machine.NEGATIVE_S`) out of a band
 around the median current so far is contact; inside it for longer than the angle the contact
 curve needs to cross it, back into it from below after a stretch below at least that long (a
 liftoff from the stance's negative end; an inertia dip at low speed turns too little), or with
