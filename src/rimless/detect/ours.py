@@ -251,7 +251,6 @@ class OursCore:
         vel_all = block.velocity_rad_s.tolist()
         en_all = block.enabled.tolist()
         sig_of_q = MAD_TO_SIGMA / math.sqrt(2.0)
-        a_b_rad = BASELINE_SPOKES * self.period
         wheels = range(m)
         started, q_d, q_count = self.started, self.q_d, self.q_count
         pos_prev, cur_prev = self.pos_prev, self.cur_prev
@@ -313,13 +312,12 @@ class OursCore:
             cont[k] = machine.contact_current
             # 4. the gait-phase map learns and tests the sample (and whether the other wheels
             # carry the load while this one is at its lowest)
-            x = machine.x
-            self._load_share(x, en, dphi)
+            self._load_share(machine.x, en, dphi)
             pmap.step(
                 pos,
                 dphi,
                 machine.direction,
-                x,
+                machine.x,
                 sigma,
                 machine.amp,
                 machine.level,
@@ -327,91 +325,104 @@ class OursCore:
                 [not w for w in warm],
             )
             # 5. publish: the map where usable, else the warm-up or the machine; the probability
-            for i in wheels:
-                if not en[i]:
-                    prob[k, i] = self.p_pub[i]
-                    continue
-                zp = z_warm[i] if warm[i] else machine.z[i]
-                layer = LAYER_WARM_UP if warm[i] else LAYER_MACHINE
-                residual: float | None = None if warm[i] else machine.y[i]
-                expected: float | None = 0.0 if machine.cross[i] else None
-                # off its gait: the residual has stayed in the band for a spoke period turned
-                # although the template expects a stance that leaves it (a wheel lifted or
-                # hanging free after driving); the template's contact is not published, and
-                # once per such period its memory is scaled by QUIET_FORGET, so it relearns
-                # (until the residual leaves the band again, however far the relearning
-                # template's stances have shrunk)
-                off_gait = (
-                    not warm[i]
-                    and machine.quiet_rad[i] >= self.period
-                    and (
-                        machine.quiet_forgotten[i] > 0
-                        or pmap.peak[i] > QUIET_PEAK_BANDS * machine.th[i]
-                    )
-                )
-                if off_gait:
-                    # (once per period: a wheel found off its gait after several quiet periods
-                    # is forgotten once, not once per period it has been quiet)
-                    quiet_periods = int(machine.quiet_rad[i] / self.period)
-                    if quiet_periods > machine.quiet_forgotten[i]:
-                        machine.quiet_forgotten[i] = quiet_periods
-                        pmap.forget(i, QUIET_FORGET)
-                # the current above STANCE_BANDS bands for STANCE_CONFIRM_S: a stance, whatever the
-                # template says (the machine, in contact since the first sample above, publishes)
-                stance_shown = not warm[i] and machine.stance_shown(i)
-                if pmap.usable(i) and not (
-                    (off_gait and pmap.label(i) == 1) or (stance_shown and pmap.label(i) == 0)
-                ):
-                    zp = pmap.label(i)
-                    layer = LAYER_MAP
-                    if not warm[i]:
-                        # the probability's evidence: the current against the template
-                        tmpl, lvl = pmap.expected(i)
-                        residual = x[i] - lvl
-                        expected = tmpl - lvl if zp == 1 else None
-                        # the state machine adopts the map's belief (so it cannot be held in
-                        # contact while the map knows the wheel is in the air), and the air
-                        # level follows the current wherever the map says air
-                        machine.z[i] = zp
-                        if zp == 0 and not machine.followed[i] and dphi[i] > 0.0:
-                            b = machine.b[i]
-                            machine.b[i] = b + min(dphi[i] / a_b_rad, 1.0) * (cur[i] - b)
-                elif (
-                    zp == 0
-                    and not warm[i]
-                    and not off_gait
-                    and pmap.says_contact(i, k_sigma=K_SIGMA)
-                ):
-                    # the machine publishes (the map's fit test alarmed within the last spoke
-                    # period, or the pace is off the template's) but the known template labels
-                    # this angle contact and predicts the current: a stance is expected here,
-                    # and the machine's air is more often a stance whose load the other wheels
-                    # took than the air (rough ground); not where the current contradicts the
-                    # template (a wheel lifted off a gait whose template still holds its
-                    # stances); the machine keeps its own state
-                    zp = 1
-                # a stalled or jammed wheel (not turning, current above the band): contact
-                if dphi[i] <= 0.0 and machine.zone[i] > 0.0 and not warm[i]:
-                    zp = 1
-                self.z_pub[i] = zp
-                layers[k, i] = layer
-                p_i = contact_probability(
-                    zp,
-                    prior_error=LAYER_ERROR[LAYER_NAMES[layer]],
-                    residual=residual,
-                    band=machine.th[i],
-                    amplitude=machine.amp[i],
-                    k_sigma=K_SIGMA,
-                    amplitude_quantile=AMPLITUDE_QUANTILE,
-                    expected=expected,
-                )
-                self.p_pub[i] = p_i
-                prob[k, i] = p_i
+            self._publish(en, cur, dphi, warm, z_warm, prob[k], layers[k])
             # (once per spoke period turned, one wheel a tick: a locked air level freed)
             self._unlock(dphi)
             contact[k] = self.z_pub
         self.last_layers = layers
         return StreamOutput(contact, prob, filt, free, cont)
+
+    def _publish(
+        self,
+        en: list[bool],
+        cur: list[float],
+        dphi: list[float],
+        warm: list[bool],
+        z_warm: list[int],
+        prob_row: np.ndarray,
+        layers_row: np.ndarray,
+    ) -> None:
+        # step 5 of one sample (process): each wheel's published decision into self.z_pub, its
+        # probability into prob_row and self.p_pub, the layer that published it into
+        # layers_row (a disabled drive: its last probability, the row's LAYER_HELD)
+        machine = self.machine
+        pmap = self.map
+        a_b_rad = BASELINE_SPOKES * self.period
+        for i in range(len(en)):
+            if not en[i]:
+                prob_row[i] = self.p_pub[i]
+                continue
+            zp = z_warm[i] if warm[i] else machine.z[i]
+            layer = LAYER_WARM_UP if warm[i] else LAYER_MACHINE
+            residual: float | None = None if warm[i] else machine.y[i]
+            expected: float | None = 0.0 if machine.cross[i] else None
+            # off its gait: the residual has stayed in the band for a spoke period turned
+            # although the template expects a stance that leaves it (a wheel lifted or
+            # hanging free after driving); the template's contact is not published, and
+            # once per such period its memory is scaled by QUIET_FORGET, so it relearns
+            # (until the residual leaves the band again, however far the relearning
+            # template's stances have shrunk)
+            off_gait = (
+                not warm[i]
+                and machine.quiet_rad[i] >= self.period
+                and (
+                    machine.quiet_forgotten[i] > 0
+                    or pmap.peak[i] > QUIET_PEAK_BANDS * machine.th[i]
+                )
+            )
+            if off_gait:
+                # (once per period: a wheel found off its gait after several quiet periods
+                # is forgotten once, not once per period it has been quiet)
+                quiet_periods = int(machine.quiet_rad[i] / self.period)
+                if quiet_periods > machine.quiet_forgotten[i]:
+                    machine.quiet_forgotten[i] = quiet_periods
+                    pmap.forget(i, QUIET_FORGET)
+            # the current above STANCE_BANDS bands for STANCE_CONFIRM_S: a stance, whatever the
+            # template says (the machine, in contact since the first sample above, publishes)
+            stance_shown = not warm[i] and machine.stance_shown(i)
+            if pmap.usable(i) and not (
+                (off_gait and pmap.label(i) == 1) or (stance_shown and pmap.label(i) == 0)
+            ):
+                zp = pmap.label(i)
+                layer = LAYER_MAP
+                if not warm[i]:
+                    # the probability's evidence: the current against the template
+                    tmpl, lvl = pmap.expected(i)
+                    residual = machine.x[i] - lvl
+                    expected = tmpl - lvl if zp == 1 else None
+                    # the state machine adopts the map's belief (so it cannot be held in
+                    # contact while the map knows the wheel is in the air), and the air
+                    # level follows the current wherever the map says air
+                    machine.z[i] = zp
+                    if zp == 0 and not machine.followed[i] and dphi[i] > 0.0:
+                        b = machine.b[i]
+                        machine.b[i] = b + min(dphi[i] / a_b_rad, 1.0) * (cur[i] - b)
+            elif zp == 0 and not warm[i] and not off_gait and pmap.says_contact(i, k_sigma=K_SIGMA):
+                # the machine publishes (the map's fit test alarmed within the last spoke
+                # period, or the pace is off the template's) but the known template labels
+                # this angle contact and predicts the current: a stance is expected here,
+                # and the machine's air is more often a stance whose load the other wheels
+                # took than the air (rough ground); not where the current contradicts the
+                # template (a wheel lifted off a gait whose template still holds its
+                # stances); the machine keeps its own state
+                zp = 1
+            # a stalled or jammed wheel (not turning, current above the band): contact
+            if dphi[i] <= 0.0 and machine.zone[i] > 0.0 and not warm[i]:
+                zp = 1
+            self.z_pub[i] = zp
+            layers_row[i] = layer
+            p_i = contact_probability(
+                zp,
+                prior_error=LAYER_ERROR[LAYER_NAMES[layer]],
+                residual=residual,
+                band=machine.th[i],
+                amplitude=machine.amp[i],
+                k_sigma=K_SIGMA,
+                amplitude_quantile=AMPLITUDE_QUANTILE,
+                expected=expected,
+            )
+            self.p_pub[i] = p_i
+            prob_row[i] = p_i
 
     def _load_share(self, x: list[float], en: list[bool], dphi: list[float]) -> None:
         # one sample: while a wheel's current (averaged over _LOAD_MEAN_S) is in the lower
