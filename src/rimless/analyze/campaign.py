@@ -26,7 +26,7 @@ import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -35,6 +35,9 @@ from rimless.analyze.executors import iter_outcomes
 from rimless.analyze.job import TABLE_METRICS, WRONG_BY_KIND_KEYS, FileOutcome, MetricValue
 from rimless.analyze.labels import labels_for
 from rimless.errors import OutputExistsError, RimlessError
+
+if TYPE_CHECKING:
+    from rimless.report import ReportWriter
 
 __all__ = [
     "REPORT_NAME",
@@ -343,6 +346,239 @@ def _wrong_by_kind_html(pooled: dict[str, dict[str, MetricValue]]) -> str:
     )
 
 
+def _outcome_status(outcome: FileOutcome) -> str:
+    """The status column of an outcome's CSV rows, summary rows and JSON entry."""
+    if not outcome.ok:
+        return "failed"
+    return "ok (detector errors)" if outcome.error else "ok"
+
+
+class _CampaignOutputs:
+    """What the campaign streams as its outcomes arrive, and the running sums behind its summary.
+
+    The CSV and the JSON are written under temporary names (:class:`_Atomic`) until
+    :meth:`commit`; the per-file rows of the report's summary table go to a temporary file,
+    read back by :meth:`summary_rows_chunks`. Alongside: the pooled metrics per detector, one
+    F1 row per scored file (the summary's heat map), the failures and the files analysed.
+    """
+
+    def __init__(self, csv_path: Path, json_path: Path, labels: list[str]) -> None:
+        from rimless import __version__
+
+        self.labels = labels
+        self.pooled = {label: _Pooled() for label in labels}
+        self.f1_rows: list[np.ndarray] = []
+        self.f1_files: list[str] = []
+        self.failures: list[tuple[str, str]] = []
+        self.n_ok = 0
+        # closed by close_summary_rows, which run_campaign calls in its finally
+        self.summary_rows = tempfile.TemporaryFile(mode="w+", encoding="utf-8")  # noqa: SIM115
+        self.csv = _Atomic(csv_path, newline="")
+        self.json = _Atomic(json_path)
+        self._csv_writer = csv.writer(self.csv.file, lineterminator="\n")
+        self._csv_writer.writerow(
+            ["file", "status", "detector", "method", "online", "wheel", *_CSV_METRICS]
+        )
+        self.json.file.write(
+            f'{{"tool": "rimless", "version": {json.dumps(__version__)}, "files": [\n'
+        )
+        self._first_json_entry = True
+
+    def add(self, outcome: FileOutcome) -> None:
+        """One outcome's CSV rows, summary rows, pooled sums, F1 row, failure and JSON entry."""
+        job = outcome.job
+        name = job.display_title
+        status = _outcome_status(outcome)
+        if outcome.ok:
+            self.n_ok += 1
+            if outcome.error:
+                self.failures.append((job.path, outcome.error))
+        else:
+            self.failures.append((job.path, outcome.error or "unknown error"))
+            self._csv_writer.writerow(
+                [job.path, "failed", "", "", "", ""] + [""] * len(_CSV_METRICS)
+            )
+            self.summary_rows.write(
+                _row_cells([name, "failed", None, None, None, None, None, None, None])
+            )
+        f1 = np.full(len(self.labels), np.nan, dtype=np.float32)
+        for rec in outcome.metrics:
+            self._csv_writer.writerow(
+                [job.path, status, rec.detector, rec.method, int(rec.online), rec.wheel]
+                + [_fmt(rec.values.get(k)) for k in _CSV_METRICS]
+            )
+            if rec.wheel == "all":
+                v = rec.values
+                self.pooled[rec.detector].add(v, outcome.latencies_ms.get(rec.detector, ()))
+                if v.get("f1") is not None:
+                    f1[self.labels.index(rec.detector)] = float(v["f1"])  # type: ignore[arg-type]
+                self.summary_rows.write(
+                    _row_cells(
+                        [
+                            name,
+                            status,
+                            rec.detector,
+                            outcome.duration_s,
+                            v.get("f1"),
+                            v.get("balanced_accuracy"),
+                            v.get("touchdown_recall"),
+                            v.get("false_touchdown_rate"),
+                            v.get("latency_ms_median"),
+                        ]
+                    )
+                )
+        if outcome.ok and not outcome.metrics:
+            self.summary_rows.write(
+                _row_cells([name, "no truth", None, outcome.duration_s] + [None] * 5)
+            )
+        if outcome.metrics:
+            self.f1_rows.append(f1)
+            self.f1_files.append(f"{job.key} {name}")
+        self._write_json_entry(outcome, status)
+
+    def _write_json_entry(self, outcome: FileOutcome, status: str) -> None:
+        entry = {
+            "file": outcome.job.path,
+            "title": outcome.job.display_title,
+            "status": status,
+            "error": outcome.error,
+            "truth": outcome.truth,
+            "n_samples": outcome.n_samples,
+            "duration_s": outcome.duration_s,
+            "elapsed_s": round(outcome.elapsed_s, 4),
+            "metrics": [asdict(r) for r in outcome.metrics],
+        }
+        self.json.file.write(("" if self._first_json_entry else ",\n") + json.dumps(entry))
+        self._first_json_entry = False
+
+    def pooled_result(self) -> dict[str, dict[str, MetricValue]]:
+        """Detector label -> its pooled metrics, for the detectors that scored a file."""
+        return {k: p.metrics() for k, p in self.pooled.items() if p.n_files}
+
+    def finish_json(self, pooled: dict[str, dict[str, MetricValue]], elapsed: float) -> None:
+        """The JSON's tail: the pooled metrics, the failures and the elapsed time."""
+        failures_json = json.dumps([{"file": f, "error": e} for f, e in self.failures])
+        self.json.file.write(
+            f'\n],\n"pooled": {json.dumps(pooled)},\n'
+            f'"failures": {failures_json},\n"elapsed_s": {elapsed:.3f}}}\n'
+        )
+
+    def summary_rows_chunks(self) -> Iterator[str]:
+        """The summary rows written so far, read back in chunks (rewinds now, reads lazily)."""
+        self.summary_rows.seek(0)
+        return self._read_summary_rows()
+
+    def _read_summary_rows(self) -> Iterator[str]:
+        while chunk := self.summary_rows.read(1 << 20):
+            yield chunk
+
+    def commit(self) -> None:
+        """The CSV and the JSON into place under their names."""
+        self.csv.commit()
+        self.json.commit()
+
+    def abort(self) -> None:
+        """The CSV's and the JSON's temporary files removed."""
+        self.csv.abort()
+        self.json.abort()
+
+    def close_summary_rows(self) -> None:
+        """The summary rows' temporary file closed (and so removed)."""
+        self.summary_rows.close()
+
+
+def _add_report_section(report: ReportWriter, outcome: FileOutcome) -> None:
+    """The outcome's section of the report (a failed file's: its error)."""
+    from rimless.report import failed_section
+
+    if outcome.ok:
+        report.add_section(outcome.section_html)
+    else:
+        job = outcome.job
+        report.add_section(
+            failed_section(job.key, job.display_title, job.path, outcome.error or "")
+        )
+
+
+def _write_pngs(out: Path, outcome: FileOutcome) -> None:
+    """The outcome's PNGs (if any) under ``out/png/<key>_<title>/``."""
+    if outcome.pngs:
+        png_dir = out / "png" / f"{outcome.job.key}_{_safe_name(outcome.job.display_title)}"
+        png_dir.mkdir(parents=True, exist_ok=True)
+        for png_name, data in outcome.pngs:
+            _write_bytes(png_dir / png_name, data)
+
+
+def _summary_parts(
+    *,
+    n_files: int,
+    n_ok: int,
+    labels: Sequence[str],
+    elapsed: float,
+    pooled: dict[str, dict[str, MetricValue]],
+    f1_files: list[str],
+    f1_rows: list[np.ndarray],
+    failures: Sequence[tuple[str, str]],
+) -> list[str]:
+    """The summary's HTML up to the per-file table's body: the counts, the pooled tables and
+    figures (or a note that nothing was scored), the failures and the per-file table's head."""
+    from rimless.report import (
+        escape,
+        figure_block,
+        file_heatmap_figure,
+        metrics_bar_figure,
+        table_html,
+    )
+    from rimless.report.views import MetricTable
+
+    parts: list[str] = []
+    parts.append(
+        f'<p class="note">{n_files} file(s): {n_ok} analysed, '
+        f'<span class="{"bad" if n_files - n_ok else "ok"}">{n_files - n_ok} failed</span>; '
+        f"detectors: {escape(', '.join(labels))}; analysis took {elapsed:.1f} s.</p>\n"
+    )
+    if pooled:
+        cols = ("detector", "files", *TABLE_METRICS)
+        table = MetricTable(
+            columns=cols,
+            rows=tuple((k, *(v.get(c) for c in cols[1:])) for k, v in pooled.items()),
+        )
+        parts.append("<h3>Pooled over all files and wheels</h3>\n")
+        parts.append(table_html(table, table_id="pooled-table"))
+        parts.append(_wrong_by_kind_html(pooled))
+        parts.append(figure_block("fig-summary-bars", metrics_bar_figure(pooled)))
+        if f1_rows and len(f1_rows) <= 2000:
+            parts.append(
+                figure_block(
+                    "fig-summary-heatmap",
+                    file_heatmap_figure(f1_files, labels, np.vstack(f1_rows)),
+                )
+            )
+    else:
+        parts.append('<p class="note">No file had ground truth or labels: no metrics.</p>')
+    if failures:
+        parts.append(f"<h3>Failures ({len(failures)})</h3>\n")
+        parts.append(
+            table_html(
+                MetricTable(("file", "error"), tuple((f, e) for f, e in failures)),
+                table_id="failures-table",
+            )
+        )
+    parts.append("<h3>Per file</h3>\n")
+    head = "".join(f"<th>{escape(c)}</th>" for c in _FILE_COLUMNS)
+    parts.append(
+        f'<table class="rl sortable" id="files-table"><thead><tr>{head}</tr></thead><tbody>\n'
+    )
+    return parts
+
+
+def _summary_html(parts: Iterable[str], rows: Iterable[str]) -> Iterator[str]:
+    """The summary streamed: ``parts``, then the per-file table's rows, then its end."""
+    yield from parts
+    yield from rows
+    yield "</tbody></table>\n"
+
+
 def run_campaign(
     jobs: Sequence[FileJob],
     out_dir: str | os.PathLike[str],
@@ -373,16 +609,7 @@ def run_campaign(
         on_outcome: called with each outcome as it arrives (e.g. to print failures).
     """
     from rimless import __version__
-    from rimless.report import (
-        ReportWriter,
-        escape,
-        failed_section,
-        figure_block,
-        file_heatmap_figure,
-        metrics_bar_figure,
-        table_html,
-    )
-    from rimless.report.views import MetricTable
+    from rimless.report import ReportWriter
 
     cfg = config or AnalyzeConfig()
     start = time.perf_counter()
@@ -395,168 +622,46 @@ def run_campaign(
         if p.exists() and not force:
             raise OutputExistsError(f"{p}: exists (use --force to replace it)")
     labels = [s.label for s in cfg.detectors]
-    pooled = {label: _Pooled() for label in labels}
-    f1_rows: list[np.ndarray] = []
-    f1_files: list[str] = []
-    failures: list[tuple[str, str]] = []
-    n_ok = 0
-    rows_file = tempfile.TemporaryFile(mode="w+", encoding="utf-8")  # noqa: SIM115 (closed below)
-    csv_out = _Atomic(csv_path, newline="")
-    json_out = _Atomic(json_path)
-    writer = csv.writer(csv_out.file, lineterminator="\n")
-    writer.writerow(["file", "status", "detector", "method", "online", "wheel", *_CSV_METRICS])
-    json_out.file.write(f'{{"tool": "rimless", "version": {json.dumps(__version__)}, "files": [\n')
-    first_json = True
+    outputs = _CampaignOutputs(csv_path, json_path, labels)
     bar = _progress(len(jobs)) if progress else None
     report = ReportWriter(report_path, title=title, force=force)
     try:
         with report:
             for outcome in iter_outcomes(jobs, cfg, n_jobs=n_jobs, scheduler=scheduler):
-                job = outcome.job
-                name = job.display_title
-                status = "ok" if outcome.ok else "failed"
-                if outcome.ok:
-                    n_ok += 1
-                    report.add_section(outcome.section_html)
-                    if outcome.error:
-                        status = "ok (detector errors)"
-                        failures.append((job.path, outcome.error))
-                else:
-                    failures.append((job.path, outcome.error or "unknown error"))
-                    report.add_section(failed_section(job.key, name, job.path, outcome.error or ""))
-                    writer.writerow([job.path, "failed", "", "", "", ""] + [""] * len(_CSV_METRICS))
-                    rows_file.write(
-                        _row_cells([name, "failed", None, None, None, None, None, None, None])
-                    )
-                # CSV rows and the per-file summary rows
-                f1 = np.full(len(labels), np.nan, dtype=np.float32)
-                for rec in outcome.metrics:
-                    writer.writerow(
-                        [job.path, status, rec.detector, rec.method, int(rec.online), rec.wheel]
-                        + [_fmt(rec.values.get(k)) for k in _CSV_METRICS]
-                    )
-                    if rec.wheel == "all":
-                        v = rec.values
-                        pooled[rec.detector].add(v, outcome.latencies_ms.get(rec.detector, ()))
-                        if v.get("f1") is not None:
-                            f1[labels.index(rec.detector)] = float(v["f1"])  # type: ignore[arg-type]
-                        rows_file.write(
-                            _row_cells(
-                                [
-                                    name,
-                                    status,
-                                    rec.detector,
-                                    outcome.duration_s,
-                                    v.get("f1"),
-                                    v.get("balanced_accuracy"),
-                                    v.get("touchdown_recall"),
-                                    v.get("false_touchdown_rate"),
-                                    v.get("latency_ms_median"),
-                                ]
-                            )
-                        )
-                if outcome.ok and not outcome.metrics:
-                    rows_file.write(
-                        _row_cells([name, "no truth", None, outcome.duration_s] + [None] * 5)
-                    )
-                if outcome.metrics:
-                    f1_rows.append(f1)
-                    f1_files.append(f"{job.key} {name}")
-                entry = {
-                    "file": job.path,
-                    "title": name,
-                    "status": status,
-                    "error": outcome.error,
-                    "truth": outcome.truth,
-                    "n_samples": outcome.n_samples,
-                    "duration_s": outcome.duration_s,
-                    "elapsed_s": round(outcome.elapsed_s, 4),
-                    "metrics": [asdict(r) for r in outcome.metrics],
-                }
-                json_out.file.write(("" if first_json else ",\n") + json.dumps(entry))
-                first_json = False
-                if outcome.pngs:
-                    png_dir = out / "png" / f"{job.key}_{_safe_name(name)}"
-                    png_dir.mkdir(parents=True, exist_ok=True)
-                    for png_name, data in outcome.pngs:
-                        _write_bytes(png_dir / png_name, data)
+                _add_report_section(report, outcome)
+                outputs.add(outcome)
+                _write_pngs(out, outcome)
                 if on_outcome is not None:
                     on_outcome(outcome)
                 if bar is not None:
                     bar.advance(ok=outcome.ok)
-            result_pooled = {k: p.metrics() for k, p in pooled.items() if p.n_files}
+            result_pooled = outputs.pooled_result()
             elapsed = time.perf_counter() - start
-            failures_json = json.dumps([{"file": f, "error": e} for f, e in failures])
-            json_out.file.write(
-                f'\n],\n"pooled": {json.dumps(result_pooled)},\n'
-                f'"failures": {failures_json},\n"elapsed_s": {elapsed:.3f}}}\n'
+            outputs.finish_json(result_pooled, elapsed)
+            parts = _summary_parts(
+                n_files=len(jobs),
+                n_ok=outputs.n_ok,
+                labels=labels,
+                elapsed=elapsed,
+                pooled=result_pooled,
+                f1_files=outputs.f1_files,
+                f1_rows=outputs.f1_rows,
+                failures=outputs.failures,
             )
-            # summary
-            parts: list[str] = []
-            total = len(jobs)
-            parts.append(
-                f'<p class="note">{total} file(s): {n_ok} analysed, '
-                f'<span class="{"bad" if total - n_ok else "ok"}">{total - n_ok} failed</span>; '
-                f"detectors: {escape(', '.join(labels))}; analysis took {elapsed:.1f} s.</p>\n"
-            )
-            if result_pooled:
-                cols = ("detector", "files", *TABLE_METRICS)
-                table = MetricTable(
-                    columns=cols,
-                    rows=tuple(
-                        (k, *(v.get(c) for c in cols[1:])) for k, v in result_pooled.items()
-                    ),
-                )
-                parts.append("<h3>Pooled over all files and wheels</h3>\n")
-                parts.append(table_html(table, table_id="pooled-table"))
-                parts.append(_wrong_by_kind_html(result_pooled))
-                parts.append(figure_block("fig-summary-bars", metrics_bar_figure(result_pooled)))
-                if f1_rows and len(f1_rows) <= 2000:
-                    parts.append(
-                        figure_block(
-                            "fig-summary-heatmap",
-                            file_heatmap_figure(f1_files, labels, np.vstack(f1_rows)),
-                        )
-                    )
-            else:
-                parts.append('<p class="note">No file had ground truth or labels: no metrics.</p>')
-            if failures:
-                parts.append(f"<h3>Failures ({len(failures)})</h3>\n")
-                parts.append(
-                    table_html(
-                        MetricTable(("file", "error"), tuple((f, e) for f, e in failures)),
-                        table_id="failures-table",
-                    )
-                )
-            parts.append("<h3>Per file</h3>\n")
-            head = "".join(f"<th>{escape(c)}</th>" for c in _FILE_COLUMNS)
-            parts.append(
-                f'<table class="rl sortable" id="files-table"><thead><tr>{head}</tr></thead>'
-                "<tbody>\n"
-            )
-            rows_file.seek(0)
-
-            def summary() -> Iterator[str]:
-                yield from parts
-                while chunk := rows_file.read(1 << 20):
-                    yield chunk
-                yield "</tbody></table>\n"
-
+            summary = _summary_html(parts, outputs.summary_rows_chunks())
             meta = {
                 "rimless": __version__,
-                "files": str(total),
+                "files": str(len(jobs)),
                 "generated": time.strftime("%Y-%m-%d %H:%M:%S"),
             }
             apps = [*appendices, ("options", "Options", _options_html(cfg, options))]
-            report.close(summary_html=summary(), appendices=apps, meta=meta)
-        csv_out.commit()
-        json_out.commit()
+            report.close(summary_html=summary, appendices=apps, meta=meta)
+        outputs.commit()
     except BaseException:
-        csv_out.abort()
-        json_out.abort()
+        outputs.abort()
         raise
     finally:
-        rows_file.close()
+        outputs.close_summary_rows()
         if bar is not None:
             bar.stop()
     return CampaignResult(
@@ -565,9 +670,9 @@ def run_campaign(
         csv_path=csv_path,
         json_path=json_path,
         n_files=len(jobs),
-        n_ok=n_ok,
-        n_failed=len(jobs) - n_ok,
-        failures=tuple(failures),
+        n_ok=outputs.n_ok,
+        n_failed=len(jobs) - outputs.n_ok,
+        failures=tuple(outputs.failures),
         pooled=result_pooled,
         elapsed_s=time.perf_counter() - start,
     )
