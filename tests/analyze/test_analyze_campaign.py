@@ -109,6 +109,42 @@ def test_pooled_counts_equal_sum_of_files(
     assert 'id="wrong-by-kind-table"' in result.report_path.read_text()
 
 
+def test_a_failing_detector_is_reported_and_the_others_scored(
+    tmp_path: Path,
+    make_recordings: Callable[..., list[Path]],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A file on which one detector raises is analysed with the others: its rows say "ok
+    (detector errors)", the failure is listed with the detector's label, the run exits 0."""
+    import rimless.detect
+
+    real_detect = rimless.detect.detect
+
+    def detect(recording: object, *, method: str, **kwargs: object) -> object:
+        if method == "calculated":
+            raise RimlessError("the calculated detector broke")
+        return real_detect(recording, method=method, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(rimless.detect, "detect", detect)
+    config = AnalyzeConfig(
+        detectors=(DetectorSpec("static"), DetectorSpec("calculated")), max_points=200
+    )
+    paths = make_recordings(2)
+    result = run_campaign(make_jobs(paths), tmp_path / "out", config=config, n_jobs=1)
+    assert (result.n_ok, result.n_failed, result.exit_code) == (2, 0, 0)
+    assert [f for f, _ in result.failures] == [str(p) for p in paths]
+    assert all("calculated (offline)" in e and "broke" in e for _, e in result.failures)
+    with result.csv_path.open() as f:
+        rows = list(csv.DictReader(f))
+    assert {r["status"] for r in rows} == {"ok (detector errors)"}
+    assert {r["detector"] for r in rows} == {"static (offline)"}
+    data = json.loads(result.json_path.read_text())
+    assert [f["status"] for f in data["files"]] == ["ok (detector errors)"] * 2
+    assert [f["file"] for f in data["failures"]] == [str(p) for p in paths]
+    assert list(result.pooled) == ["static (offline)"]
+    assert "Failures (2)" in result.report_path.read_text()
+
+
 def test_all_failing_exits_non_zero_and_refuses_overwrite(tmp_path: Path) -> None:
     bad = tmp_path / "a.h5"
     bad.write_bytes(b"garbage")
