@@ -648,63 +648,11 @@ class PhaseMap:
             # off by a fraction of the band; the template's longest flat stretch, if long enough
             # to be air and within the band of the per-sample level (a flat stretch far from it
             # is a stance's flat end, e.g. the negative end of a synchronous gait's stance), or
-            # the other levels below, else the template's median (a symmetric contact curve
-            # without air has its median at the air level)
-            # (longer than a contact curve can stay in the band where it is widest)
-            band_th = small_median(th)
-            flat = flat_run_level(t, self._flat_run(slot, t, th), min_bins=scale * float(th.max()))
-            if flat is not None and abs(flat - level) > band_th:
-                flat = None
-            if flat is None:
-                # a flat stretch longer than a stance's half from the foot upright to liftoff
-                # can be (pi / n, half the spoke period) is the air wherever its level is: the
-                # per-sample level is then locked off the air (it follows the decisions); not
-                # if it descends in the order of rotation (its first third half a band above
-                # its last, as for the template's flat bottom): a shallow gravity curve that
-                # never leaves the ground (a slow synchronous gait whose load is shared)
-                # descends along it
-                run = self._flat_run(slot, t, th)
-                flat = flat_run_level(t, run, min_bins=FLAT_FAR_SPAN * self.bins)
-                if flat is not None and run_descends(t, run, by=0.5 * band_th, forward=forward):
-                    flat = None
-            if flat is None:
-                # a flat bottom at zero or above: the air of a contact bump without a negative end
-                # (below zero too while the other wheels carry the load when this one is at its
-                # lowest: a sensor offset larger than the friction current, not a stance's
-                # negative end, which a synchronous gait's wheels all reach together)
-                floor = -math.inf if self.load_elsewhere[i] else 0.0
-                flat = low_flat_run_level(
-                    t,
-                    th,
-                    self._flat_run(slot, t, th),
-                    min_bins=LOW_FLAT_FRACTION * self.bins,
-                    floor=floor,
-                    forward=forward,
-                    throughout=self.load_elsewhere[i],
-                )
-            if flat is None:
-                # a flat stretch far quieter over its visits than the rest of the template
-                # (the air: friction and sensor noise; a stance's load varies from stance to
-                # stance), wherever its level: on rough ground a stance that brakes the wheel
-                # has its current below the air throughout, and a level locked below the air
-                # makes the air read as contact too (docs/detection-log.md, 2026-12-25)
-                flat = quiet_flat_run_level(
-                    t,
-                    th,
-                    self._flat_run(slot, t, th),
-                    self._visit_spread(slot),
-                    min_bins=LOW_FLAT_FRACTION * self.bins,
-                    noise=sigma,
-                    forward=forward,
-                )
-            if flat is None and self.load_elsewhere[i]:
-                # the other wheels' air level, where they carry the load while this wheel is at
-                # its lowest (a tripod's other group, rough ground): the air current is friction
-                # and offset, the same drive and sensor on every wheel, and a short air phase
-                # between a stance's negative end and the next touchdown is no flat bottom; not
-                # on a synchronous gait, whose wheels reach their stances' flat negative ends
-                # together, at that level (docs/detection-log.md, 2026-12-25, 11:57 UTC)
-                flat = self._peer_level(i, slot)
+            # the other levels of _fallback_air_level, else the template's median (a symmetric
+            # contact curve without air has its median at the air level)
+            flat = self._fallback_air_level(
+                i, slot, t, th, level=level, sigma=sigma, scale=scale, forward=forward
+            )
             alt = small_median(t) if flat is None else flat
             lab2 = self._classify(t - alt, th, direction, scale, transfer)
             n_air2 = self.bins - int(np.count_nonzero(lab2))
@@ -732,6 +680,78 @@ class PhaseMap:
         decisive = ((lab == 1) | (th <= AIR_FRACTION * a_t)).tolist()
         self._install(i, lab.tolist(), decisive, old, direction)
         self._known[i] = True
+
+    def _fallback_air_level(
+        self,
+        i: int,
+        slot: int,
+        t: np.ndarray,
+        th: np.ndarray,
+        *,
+        level: float,
+        sigma: float,
+        scale: float,
+        forward: bool,
+    ) -> float | None:
+        # the air level to classify the smoothed template t (bands th) at where the per-sample
+        # level leaves too little air (refresh): the first of the rules below that finds one,
+        # None if none does (refresh then takes the template's median)
+        # (longer than a contact curve can stay in the band where it is widest)
+        band_th = small_median(th)
+        flat = flat_run_level(t, self._flat_run(slot, t, th), min_bins=scale * float(th.max()))
+        if flat is not None and abs(flat - level) > band_th:
+            flat = None
+        if flat is None:
+            # a flat stretch longer than a stance's half from the foot upright to liftoff
+            # can be (pi / n, half the spoke period) is the air wherever its level is: the
+            # per-sample level is then locked off the air (it follows the decisions); not
+            # if it descends in the order of rotation (its first third half a band above
+            # its last, as for the template's flat bottom): a shallow gravity curve that
+            # never leaves the ground (a slow synchronous gait whose load is shared)
+            # descends along it
+            run = self._flat_run(slot, t, th)
+            flat = flat_run_level(t, run, min_bins=FLAT_FAR_SPAN * self.bins)
+            if flat is not None and run_descends(t, run, by=0.5 * band_th, forward=forward):
+                flat = None
+        if flat is None:
+            # a flat bottom at zero or above: the air of a contact bump without a negative end
+            # (below zero too while the other wheels carry the load when this one is at its
+            # lowest: a sensor offset larger than the friction current, not a stance's
+            # negative end, which a synchronous gait's wheels all reach together)
+            floor = -math.inf if self.load_elsewhere[i] else 0.0
+            flat = low_flat_run_level(
+                t,
+                th,
+                self._flat_run(slot, t, th),
+                min_bins=LOW_FLAT_FRACTION * self.bins,
+                floor=floor,
+                forward=forward,
+                throughout=self.load_elsewhere[i],
+            )
+        if flat is None:
+            # a flat stretch far quieter over its visits than the rest of the template
+            # (the air: friction and sensor noise; a stance's load varies from stance to
+            # stance), wherever its level: on rough ground a stance that brakes the wheel
+            # has its current below the air throughout, and a level locked below the air
+            # makes the air read as contact too (docs/detection-log.md, 2026-12-25)
+            flat = quiet_flat_run_level(
+                t,
+                th,
+                self._flat_run(slot, t, th),
+                self._visit_spread(slot),
+                min_bins=LOW_FLAT_FRACTION * self.bins,
+                noise=sigma,
+                forward=forward,
+            )
+        if flat is None and self.load_elsewhere[i]:
+            # the other wheels' air level, where they carry the load while this wheel is at
+            # its lowest (a tripod's other group, rough ground): the air current is friction
+            # and offset, the same drive and sensor on every wheel, and a short air phase
+            # between a stance's negative end and the next touchdown is no flat bottom; not
+            # on a synchronous gait, whose wheels reach their stances' flat negative ends
+            # together, at that level (docs/detection-log.md, 2026-12-25, 11:57 UTC)
+            flat = self._peer_level(i, slot)
+        return flat
 
     def _peer_level(self, i: int, slot: int) -> float | None:
         # the median air level of the other wheels whose map is reliable and whose template in
