@@ -145,6 +145,41 @@ def test_a_failing_detector_is_reported_and_the_others_scored(
     assert "Failures (2)" in result.report_path.read_text()
 
 
+def test_a_campaign_that_cannot_start_leaves_no_temporary_file(
+    tmp_path: Path,
+    make_recordings: Callable[..., list[Path]],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Outputs are written atomically: where the report or the JSON cannot be opened, the
+    error reaches the caller and the output directory holds no temporary file."""
+    import rimless.analyze.campaign as campaign
+    import rimless.report
+
+    jobs = make_jobs(make_recordings(1))
+
+    def no_report(*args: object, **kwargs: object) -> None:
+        raise OSError("no room for the report")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(rimless.report, "ReportWriter", no_report)
+        with pytest.raises(OSError, match="no room for the report"):
+            run_campaign(jobs, tmp_path / "a", config=CHEAP, progress=True)
+    assert sorted(p.name for p in (tmp_path / "a").iterdir()) == []
+
+    atomic = campaign._Atomic
+
+    def no_json(path: Path, **kwargs: object) -> object:
+        if path.suffix == ".json":
+            raise OSError("no room for the JSON")
+        return atomic(path, **kwargs)  # type: ignore[arg-type]
+
+    with monkeypatch.context() as patch:
+        patch.setattr(campaign, "_Atomic", no_json)
+        with pytest.raises(OSError, match="no room for the JSON"):
+            run_campaign(jobs, tmp_path / "b", config=CHEAP)
+    assert sorted(p.name for p in (tmp_path / "b").iterdir()) == []
+
+
 def test_all_failing_exits_non_zero_and_refuses_overwrite(tmp_path: Path) -> None:
     bad = tmp_path / "a.h5"
     bad.write_bytes(b"garbage")

@@ -15,6 +15,7 @@ does not grow with the number of files. Outputs appear under their names only wh
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import glob
 import io
@@ -371,17 +372,24 @@ class _CampaignOutputs:
         self.f1_files: list[str] = []
         self.failures: list[tuple[str, str]] = []
         self.n_ok = 0
-        # closed by close_summary_rows, which run_campaign calls in its finally
-        self.summary_rows = tempfile.TemporaryFile(mode="w+", encoding="utf-8")  # noqa: SIM115
-        self.csv = _Atomic(csv_path, newline="")
-        self.json = _Atomic(json_path)
-        self._csv_writer = csv.writer(self.csv.file, lineterminator="\n")
-        self._csv_writer.writerow(
-            ["file", "status", "detector", "method", "online", "wheel", *_CSV_METRICS]
-        )
-        self.json.file.write(
-            f'{{"tool": "rimless", "version": {json.dumps(__version__)}, "files": [\n'
-        )
+        with contextlib.ExitStack() as undo:
+            # (each temporary file is removed again if a later one cannot be made: none is left
+            # behind; once made, close_summary_rows and commit or abort, which run_campaign
+            # calls, remove them)
+            self.summary_rows = tempfile.TemporaryFile(mode="w+", encoding="utf-8")  # noqa: SIM115
+            undo.callback(self.summary_rows.close)
+            self.csv = _Atomic(csv_path, newline="")
+            undo.callback(self.csv.abort)
+            self.json = _Atomic(json_path)
+            undo.callback(self.json.abort)
+            self._csv_writer = csv.writer(self.csv.file, lineterminator="\n")
+            self._csv_writer.writerow(
+                ["file", "status", "detector", "method", "online", "wheel", *_CSV_METRICS]
+            )
+            self.json.file.write(
+                f'{{"tool": "rimless", "version": {json.dumps(__version__)}, "files": [\n'
+            )
+            undo.pop_all()
         self._first_json_entry = True
 
     def add(self, outcome: FileOutcome) -> None:
@@ -623,9 +631,12 @@ def run_campaign(
             raise OutputExistsError(f"{p}: exists (use --force to replace it)")
     labels = [s.label for s in cfg.detectors]
     outputs = _CampaignOutputs(csv_path, json_path, labels)
-    bar = _progress(len(jobs)) if progress else None
-    report = ReportWriter(report_path, title=title, force=force)
+    bar = None
     try:
+        # (inside the try: if the bar or the report cannot be made, the CSV's and the JSON's
+        # temporary files are removed)
+        bar = _progress(len(jobs)) if progress else None
+        report = ReportWriter(report_path, title=title, force=force)
         with report:
             for outcome in iter_outcomes(jobs, cfg, n_jobs=n_jobs, scheduler=scheduler):
                 _add_report_section(report, outcome)
