@@ -191,6 +191,14 @@ def test_all_failing_exits_non_zero_and_refuses_overwrite(tmp_path: Path) -> Non
     run_campaign(make_jobs([bad]), tmp_path / "out", config=CHEAP, force=True)
 
 
+def test_a_detector_given_twice_is_an_error() -> None:
+    """Each detector run is reported, pooled and written under its label: two runs of one
+    label would be merged, so the config refuses them."""
+    with pytest.raises(RimlessError, match=r"ours \(online\) given more than once"):
+        AnalyzeConfig(detectors=(DetectorSpec("ours", online=True),) * 2)
+    AnalyzeConfig(detectors=(DetectorSpec("ours", online=True), DetectorSpec("ours")))
+
+
 def test_unmatched_pattern_is_an_error(tmp_path: Path) -> None:
     with pytest.raises(RimlessError, match="matches nothing"):
         expand_inputs([str(tmp_path / "*.h5")])

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from rimless.errors import RimlessError
+
 __all__ = ["DEFAULT_DETECTORS", "AnalyzeConfig", "DetectorSpec", "FileJob"]
 
 
@@ -50,6 +52,15 @@ class AnalyzeConfig:
     png: bool = False
     max_points: int = 2000
     match_window_s: float | None = None
+
+    def __post_init__(self) -> None:
+        # (each detector run is reported, pooled and written under its label)
+        labels = [spec.label for spec in self.detectors]
+        repeated = sorted({label for label in labels if labels.count(label) > 1})
+        if repeated:
+            raise RimlessError(
+                f"AnalyzeConfig.detectors: {', '.join(repeated)} given more than once"
+            )
 
 
 @dataclass(frozen=True, slots=True)
