@@ -41,7 +41,7 @@ class AnalyzeConfig:
     Plain values only, so a config pickles to worker processes and Dask workers.
 
     Attributes:
-        detectors: the detector runs, in report order.
+        detectors: the detector runs, in report order, each label once.
         png: also render each figure as PNG.
         max_points: display samples per continuous trace (min-max decimated).
         match_window_s: touchdown match window for the metrics; ``None``: the default of
