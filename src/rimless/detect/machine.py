@@ -184,6 +184,7 @@ class ResidualMachine:
         # override
         self._lift_samples = run_samples(LIFTOFF_CONFIRM_S, self.dt)
         self._stance_samples = run_samples(STANCE_CONFIRM_S, self.dt)
+        self._air_memory_rad = BASELINE_SPOKES * self.period  # the air level's memory, turned
         self.b = [0.0] * m
         # each wheel's air level as last followed while turning forwards / backwards (None: not
         # yet), recalled at a reversal: the friction current turns with the wheel, so one
@@ -223,6 +224,14 @@ class ResidualMachine:
         self.free = [0.0] * m
         self.contact_current = [0.0] * m
 
+    def follow_air(self, i: int, dphi: float, current: float) -> float:
+        """Wheel ``i``'s air level moved towards ``current`` (A) by the share of
+        ``BASELINE_SPOKES`` spoke periods that ``dphi`` (rad) turned; the new level, A."""
+        b = self.b[i]
+        b = b + min(dphi / self._air_memory_rad, 1.0) * (current - b)
+        self.b[i] = b
+        return b
+
     def stance_shown(self, i: int) -> bool:
         """Whether wheel ``i``'s residual has stayed above ``STANCE_BANDS`` bands for
         ``STANCE_CONFIRM_S`` up to the last tick, turning (a stance whatever the template says)."""
@@ -247,7 +256,6 @@ class ResidualMachine:
         k_sigma = self._k_sigma
         band_fraction = self._band_fraction
         sin_pin = self._sin_pin
-        a_b_rad = BASELINE_SPOKES * self.period
         wheels = range(len(self.b))
         for i in wheels:
             e = enabled[i]
@@ -369,8 +377,7 @@ class ResidualMachine:
                 if not warm[i]:
                     # adapt: air level in the air, amplitude in contact
                     if z_new == 0 and in_band:
-                        b = b + min(dp / a_b_rad, 1.0) * (c - b)
-                        self.b[i] = b
+                        b = self.follow_air(i, dp, c)
                         followed = True
                     elif z_new == 1 and dp > 0.0:
                         step = _QSTEP * max(amp, th)

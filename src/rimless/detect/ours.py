@@ -93,7 +93,6 @@ import numpy as np
 from rimless.detect.calibration import WheelCalibration
 from rimless.detect.edges import refine_edges
 from rimless.detect.machine import (
-    BASELINE_SPOKES,
     CROSSING_MARGIN,
     DIRECTION_DEADBAND_RAD_S,
     ResidualMachine,
@@ -347,7 +346,6 @@ class OursCore:
         # layers_row (a disabled drive: its last probability, the row's LAYER_HELD)
         machine = self.machine
         pmap = self.map
-        a_b_rad = BASELINE_SPOKES * self.period
         for i in range(len(en)):
             if not en[i]:
                 prob_row[i] = self.p_pub[i]
@@ -395,8 +393,7 @@ class OursCore:
                     # level follows the current wherever the map says air
                     machine.z[i] = zp
                     if zp == 0 and not machine.followed[i] and dphi[i] > 0.0:
-                        b = machine.b[i]
-                        machine.b[i] = b + min(dphi[i] / a_b_rad, 1.0) * (cur[i] - b)
+                        machine.follow_air(i, dphi[i], cur[i])
             elif zp == 0 and not warm[i] and not off_gait and pmap.says_contact(i, k_sigma=K_SIGMA):
                 # the machine publishes (the map's fit test alarmed within the last spoke
                 # period, or the pace is off the template's) but the known template labels
